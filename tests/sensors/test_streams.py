@@ -27,7 +27,8 @@ def _trajectory(layout: StringPotLayout, k: int = 2000) -> dict[str, np.ndarray]
         "u": (0.08 * np.sin(1.3 * w * t))[:, None] * e_l + (0.03 * np.sin(w * t))[:, None] * e_t,
         "theta": 0.05 * np.sin(w * t),
         "theta_dot": 0.05 * w * np.cos(w * t),
-        "u_ddot": (-0.08 * (1.3 * w)**2 * np.sin(1.3 * w * t))[:, None] * e_l + (-0.03 * w**2 * np.sin(w * t))[:, None] * e_t,
+        "u_ddot": (-0.08 * (1.3 * w)**2 * np.sin(1.3 * w * t))[:, None] * e_l
+        + (-0.03 * w**2 * np.sin(w * t))[:, None] * e_t,
         "theta_ddot": -0.05 * w**2 * np.sin(w * t),
         "u_g": d[:, None] * e_l,
         "ag": (-0.1 * w**2 * np.sin(w * t))[:, None] * e_l,
