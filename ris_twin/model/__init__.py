@@ -1,1 +1,21 @@
-"""ris_twin.model."""
+"""RIS physics (thesis Ch. 4-5): parameters, bowl, geometry, equations of motion, integrators, metrics.
+
+Imports nothing else of ris_twin (the bottom of the dependency graph).
+"""
+from ris_twin.model.batch import BatchCase, run_batch
+from ris_twin.model.dynamics import ModelArrays, energy, model_arrays, rhs, zero_state
+from ris_twin.model.errors import ParameterError
+from ris_twin.model.excitation import Excitation
+from ris_twin.model.geometry import (bearing_positions, bearing_weights, cabinet_centres, damping_coefficients,
+                                     interpolation_weights, moment_of_inertia)
+from ris_twin.model.integrators import SOLVERS, RealTimeStepper, Trajectory, simulate
+from ris_twin.model.params import BowlParams, DampingParams, PlatformParams, load_preset, preset_names
+from ris_twin.model.response import FreeResponse, Response, cabinet_accelerations, free_response, response
+
+__all__ = [
+    "BatchCase", "run_batch", "ModelArrays", "energy", "model_arrays", "rhs", "zero_state", "ParameterError",
+    "Excitation", "bearing_positions", "bearing_weights", "cabinet_centres", "damping_coefficients",
+    "interpolation_weights", "moment_of_inertia", "SOLVERS", "RealTimeStepper", "Trajectory", "simulate",
+    "BowlParams", "DampingParams", "PlatformParams", "load_preset", "preset_names", "FreeResponse", "Response",
+    "cabinet_accelerations", "free_response", "response",
+]

@@ -1,0 +1,211 @@
+"""Compiled kernels: the one right-hand side (eqs 4.2, 4.11) and the fixed-step RK4 block stepper.
+
+This is the only module that uses numba (an optional import: without it, or with
+``NUMBA_DISABLE_JIT=1``, the same functions run as plain Python). Each kernel has a pure-NumPy twin
+``*_ref`` written independently in vector form; the tests hold them to 1e-12.
+
+The model arrays are passed explicitly (numba cannot take dataclasses):
+
+* ``xi``  (n, 2) bowl centres in the top frame (m)
+* ``mgb`` (n,)   m g b_i (N), the weight each bearing carries (eq 4.8 / 4.12)
+* ``cd``  (n,)   ball damping c_i (N s/m)
+* ``sc``  (9,)   [M, I_G, e_x, e_y, R, r*, s, r_max, s1]
+
+Why hand-written rather than a library: the state is small (6 + 2n), the step is fixed and must be
+resumable sample by sample for the live twin; a compiled RK4 on preallocated arrays is what
+``scipy.integrate._ivp.rk`` does internally, without its per-step Python overhead.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+try:  # numba is optional: the kernels stay correct (but slow) without it.
+    from numba import njit as _numba_njit
+
+    def njit(fn):  # type: ignore[no-untyped-def]
+        return _numba_njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    def njit(fn):  # type: ignore[no-untyped-def]
+        return fn
+
+    HAVE_NUMBA = False
+
+__all__ = ["rhs_into", "rk4_block", "rhs_ref", "rk4_block_ref", "HAVE_NUMBA", "SC_FIELDS"]
+
+SC_FIELDS = ("M", "I_G", "e_x", "e_y", "R", "r_star", "s", "r_max", "s1")
+
+
+@njit
+def _g_over_r(r, R, rs, s, rm, s1):  # type: ignore[no-untyped-def]
+    """eta'(r)/r (eq 4.13 divided by r), finite at r = 0."""
+    if r <= rs:
+        return 1.0 / math.sqrt(R * R - r * r)
+    if r <= rm:
+        return s / r
+    return (s1 * (r - rm) + s) / r
+
+
+@njit
+def rhs_into(y, agx, agy, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
+    """dy/dt of the state of eq 5.2 for ground acceleration (agx, agy); writes ``out``.
+
+    Implements eq 4.2 (ball kinematics) and eq 4.11 with the typos resolved (see
+    ``ris_twin/model/dynamics.py``): unknowns (u'', theta''), force sum
+    ``1/2 sum_i [I; (D w_i)^T] (f^d_i + f^L_i + f^U_i)`` with ``w_i = xi_i + r_i - u``.
+    """
+    M, IG, ex, ey = sc[0], sc[1], sc[2], sc[3]
+    R, rs, s, rm, s1 = sc[4], sc[5], sc[6], sc[7], sc[8]
+    ux, uy, th, dux, duy, dth = y[0], y[1], y[2], y[3], y[4], y[5]
+    c = math.cos(th)
+    sn = math.sin(th)
+    n = xi.shape[0]
+    fx = 0.0
+    fy = 0.0
+    tq = 0.0
+    for i in range(n):
+        xx = xi[i, 0]
+        xy = xi[i, 1]
+        rx = y[6 + 2 * i]
+        ry = y[7 + 2 * i]
+        # p_i = u + (R_theta - I) xi_i ; q_i = p_i - r_i ; w_i = xi_i + r_i - u
+        px = ux + c * xx - sn * xy - xx
+        py = uy + sn * xx + c * xy - xy
+        qx = px - rx
+        qy = py - ry
+        wx = xx + rx - ux
+        wy = xy + ry - uy
+        # eq 4.2: r_i' = (u' + theta' D w_i) / 2, D w = (-w_y, w_x)
+        drx = 0.5 * (dux - dth * wy)
+        dry = 0.5 * (duy + dth * wx)
+        out[6 + 2 * i] = drx
+        out[7 + 2 * i] = dry
+        gl = mgb[i] * _g_over_r(math.sqrt(rx * rx + ry * ry), R, rs, s, rm, s1)
+        gu = mgb[i] * _g_over_r(math.sqrt(qx * qx + qy * qy), R, rs, s, rm, s1)
+        Fx = cd[i] * drx + gl * rx + gu * qx
+        Fy = cd[i] * dry + gl * ry + gu * qy
+        fx += Fx
+        fy += Fy
+        tq += -wy * Fx + wx * Fy
+    # D R_theta e
+    rex = c * ex - sn * ey
+    rey = sn * ex + c * ey
+    dx = -rey
+    dy = rex
+    # right-hand sides of eq 4.11 (u rows divided by M)
+    bux = dth * dth * rex - 0.5 * fx / M - agx
+    buy = dth * dth * rey - 0.5 * fy / M - agy
+    bth = -0.5 * tq - M * (dx * agx + dy * agy)
+    # Schur complement of the 3x3 mass matrix: I_O - M |e|^2 = I_G > 0
+    ddth = (bth - M * (dx * bux + dy * buy)) / IG
+    out[0] = dux
+    out[1] = duy
+    out[2] = dth
+    out[3] = bux - dx * ddth
+    out[4] = buy - dy * ddth
+    out[5] = ddth
+
+
+@njit
+def rk4_block(y, kcur, a0, ag, h, xi, mgb, cd, sc, states, derivs):  # type: ignore[no-untyped-def]
+    """Advance ``y`` over the samples of ``ag`` with one classical RK4 step of ``h`` per sample.
+
+    The ground acceleration is linear between samples: the step from sample k-1 (value ``a0`` for
+    the first one) to sample k uses a_{k-1}, their mean at the midpoint, and a_k.
+
+    Args:
+        y: (ns,) state at the previous sample, updated in place.
+        kcur: (ns,) dy/dt at the previous sample (FSAL: reused as k1), updated in place.
+        a0: (2,) ground acceleration at the previous sample (m/s^2), updated in place.
+        ag: (k, 2) ground accelerations of the new samples (m/s^2).
+        h: step (s), the sample interval.
+        states: (k, ns) output, the state at each new sample.
+        derivs: (k, ns) output, dy/dt at each new sample (u'', theta'' in columns 3-5).
+    """
+    ns = y.shape[0]
+    k2 = np.empty(ns)
+    k3 = np.empty(ns)
+    k4 = np.empty(ns)
+    tmp = np.empty(ns)
+    for k in range(ag.shape[0]):
+        a1x = ag[k, 0]
+        a1y = ag[k, 1]
+        amx = 0.5 * (a0[0] + a1x)
+        amy = 0.5 * (a0[1] + a1y)
+        for j in range(ns):
+            tmp[j] = y[j] + 0.5 * h * kcur[j]
+        rhs_into(tmp, amx, amy, xi, mgb, cd, sc, k2)
+        for j in range(ns):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        rhs_into(tmp, amx, amy, xi, mgb, cd, sc, k3)
+        for j in range(ns):
+            tmp[j] = y[j] + h * k3[j]
+        rhs_into(tmp, a1x, a1y, xi, mgb, cd, sc, k4)
+        for j in range(ns):
+            y[j] += h / 6.0 * (kcur[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        rhs_into(y, a1x, a1y, xi, mgb, cd, sc, kcur)
+        for j in range(ns):
+            states[k, j] = y[j]
+            derivs[k, j] = kcur[j]
+        a0[0] = a1x
+        a0[1] = a1y
+
+
+# ---------------------------------------------------------------------------------------------
+# Pure-NumPy twins (vector form, written independently of the loops above).
+
+def _g_over_r_ref(r: NDArray[np.float64], sc: NDArray[np.float64]) -> NDArray[np.float64]:
+    R, rs, s, rm, s1 = sc[4:9]
+    sphere = 1.0 / np.sqrt(R * R - np.minimum(r, rs) ** 2)
+    safe = np.maximum(r, rs if rs > 0 else 1e-300)
+    outer = np.where(r <= rm, s, s1 * (r - rm) + s) / safe
+    return np.where(r <= rs, sphere, outer)
+
+
+def rhs_ref(y: NDArray[np.float64], ag: NDArray[np.float64], xi: NDArray[np.float64],
+            mgb: NDArray[np.float64], cd: NDArray[np.float64], sc: NDArray[np.float64]) -> NDArray[np.float64]:
+    """NumPy twin of :func:`rhs_into`: returns dy/dt, shape (ns,). ``ag`` is (2,)."""
+    M, IG, ex, ey = sc[0:4]
+    D = np.array([[0.0, -1.0], [1.0, 0.0]])
+    u, th, du, dth = y[0:2], y[2], y[3:5], y[5]
+    Rt = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    r = y[6:].reshape(-1, 2)
+    p = u + xi @ (Rt - np.eye(2)).T
+    q = p - r
+    w = xi + r - u
+    dr = 0.5 * (du + dth * w @ D.T)
+    fl = (mgb * _g_over_r_ref(np.linalg.norm(r, axis=1), sc))[:, None] * r
+    fu = (mgb * _g_over_r_ref(np.linalg.norm(q, axis=1), sc))[:, None] * q
+    F = cd[:, None] * dr + fl + fu
+    dre = D @ Rt @ np.array([ex, ey])
+    IO = IG + M * (ex * ex + ey * ey)
+    A = np.array([[M, 0.0, M * dre[0]], [0.0, M, M * dre[1]], [M * dre[0], M * dre[1], IO]])
+    torque = np.sum(np.einsum("ij,ij->i", w @ D.T, F))
+    b = np.concatenate([M * dth**2 * (Rt @ np.array([ex, ey])) - 0.5 * F.sum(axis=0), [-0.5 * torque]])
+    b -= np.concatenate([M * ag, [M * dre @ ag]])
+    acc = np.linalg.solve(A, b)
+    return np.concatenate([du, [dth], acc, dr.ravel()])
+
+
+def rk4_block_ref(y: NDArray[np.float64], a0: NDArray[np.float64], ag: NDArray[np.float64], h: float,
+                  xi: NDArray[np.float64], mgb: NDArray[np.float64], cd: NDArray[np.float64],
+                  sc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """NumPy twin of :func:`rk4_block` (no in-place state): returns (states, derivs), (k, ns)."""
+    y = np.array(y, dtype=np.float64)
+    prev = np.array(a0, dtype=np.float64)
+    states, derivs = [], []
+    for a1 in np.asarray(ag, dtype=np.float64):
+        am = 0.5 * (prev + a1)
+        k1 = rhs_ref(y, prev, xi, mgb, cd, sc)
+        k2 = rhs_ref(y + 0.5 * h * k1, am, xi, mgb, cd, sc)
+        k3 = rhs_ref(y + 0.5 * h * k2, am, xi, mgb, cd, sc)
+        k4 = rhs_ref(y + h * k3, a1, xi, mgb, cd, sc)
+        y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        states.append(y.copy())
+        derivs.append(rhs_ref(y, a1, xi, mgb, cd, sc))
+        prev = a1
+    return np.array(states), np.array(derivs)

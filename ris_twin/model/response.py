@@ -1,0 +1,149 @@
+"""Response quantities of thesis Ch. 5.5 and the free-response characterisation of Ch. 3.2.
+
+* eq 5.6: cabinet total acceleration ``a_j = u_g'' + u'' + theta'' R' c_j + theta'^2 R'' c_j`` at each
+  cabinet's centre of mass c_j (top-frame coordinates; ``R' = D R``, ``R'' = -R``). The thesis
+  writes "centroid"; we take the mass centre (geometric centre + e), the point whose acceleration
+  loads the equipment, and note that for N = 1 the geometric centre is O itself where the
+  rotational terms would vanish.
+* eq 5.7: ``a_max = max_j max_t |a_j(t)|`` (reported in g as ``a_max_g``).
+* eq 5.8: ``d_max = max_i max_t |p_i(t)|``.
+* impact: the first time a ball passes the lip radius, ``|r_i| > r_max``.
+* eqs 3.1-3.2 (n = 1): period from two successive same-sign peaks, log decrement and damping ratio.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import find_peaks
+
+from ris_twin.model import geometry
+from ris_twin.model.dynamics import bearing_kinematics
+from ris_twin.model.params import PlatformParams
+
+__all__ = [
+    "cabinet_accelerations",
+    "Response",
+    "response",
+    "free_response",
+    "FreeResponse",
+    "log_decrement_damping",
+]
+
+
+def cabinet_accelerations(p: PlatformParams, states: NDArray[np.float64], acc: NDArray[np.float64],
+                          ag: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Eq 5.6 for every cabinet: total acceleration (m/s^2) in table axes, shape (k, N, 2).
+
+    Args:
+        states: (k, ns); acc: (k, 3) [u_x'', u_y'', theta'']; ag: (k, 2) table acceleration.
+    """
+    cj = geometry.cabinet_centres(p, mass_centre=True)
+    th, dth, ddth = states[:, 2], states[:, 5], acc[:, 2]
+    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+    rcx = c * cj[None, :, 0] - s * cj[None, :, 1]
+    rcy = s * cj[None, :, 0] + c * cj[None, :, 1]
+    base = (ag + acc[:, 0:2])[:, None, :]
+    ax = base[..., 0] - ddth[:, None] * rcy - dth[:, None] ** 2 * rcx
+    ay = base[..., 1] + ddth[:, None] * rcx - dth[:, None] ** 2 * rcy
+    return np.stack([ax, ay], axis=-1)
+
+
+@dataclass(frozen=True, slots=True)
+class Response:
+    """Peak responses of one run (SI; ``*_g`` in g)."""
+
+    a_max_g: float
+    d_max_m: float
+    theta_max_rad: float
+    impact: bool
+    impact_time_s: float | None
+    impact_bearing: int | None      # 1-based, thesis numbering
+    impact_cabinet: int | None      # 1-based, the cabinet(s) the bearing supports: the first
+    a_max_per_cabinet_g: tuple[float, ...]
+    d_max_per_bearing_m: tuple[float, ...]
+    r_max_per_bearing_m: tuple[float, ...]
+    a_max_g_so_far: NDArray[np.float64]   # (k,) running max over cabinets and time
+
+
+def response(p: PlatformParams, t: NDArray[np.float64], states: NDArray[np.float64],
+             acc: NDArray[np.float64], ag: NDArray[np.float64]) -> Response:
+    """Eqs 5.6-5.8, peak rotation and the first impact along a trajectory."""
+    a = np.linalg.norm(cabinet_accelerations(p, states, acc, ag), axis=2)  # (k, N)
+    pvec, _q, r = bearing_kinematics(states, geometry.bearing_positions(p))
+    d = np.linalg.norm(pvec, axis=2)
+    rn = np.linalg.norm(r, axis=2)
+    g = p.gravity
+    past = rn > p.bowl.r_max
+    hit = np.flatnonzero(past.any(axis=1))
+    if hit.size:
+        k = int(hit[0])
+        bearing = int(np.argmax(rn[k] - p.bowl.r_max)) + 1
+        cabinet = min((bearing + 1) // 2, p.n_cabinets)  # plank k carries cabinets k-1 and k
+        impact_t, impact_b, impact_c = float(t[k]), bearing, cabinet
+    else:
+        impact_t = impact_b = impact_c = None
+    amax_t = a.max(axis=1)
+    return Response(
+        a_max_g=float(amax_t.max() / g),
+        d_max_m=float(d.max()),
+        theta_max_rad=float(np.abs(states[:, 2]).max()),
+        impact=bool(hit.size),
+        impact_time_s=impact_t,
+        impact_bearing=impact_b,
+        impact_cabinet=impact_c,
+        a_max_per_cabinet_g=tuple(float(x) for x in a.max(axis=0) / g),
+        d_max_per_bearing_m=tuple(float(x) for x in d.max(axis=0)),
+        r_max_per_bearing_m=tuple(float(x) for x in rn.max(axis=0)),
+        a_max_g_so_far=np.maximum.accumulate(amax_t) / g,
+    )
+
+
+def log_decrement_damping(u1: float, u2: float, n: float = 1.0) -> float:
+    """Eqs 3.1-3.2: delta = ln(u1/u2)/n, zeta = 1/sqrt(1 + (2 pi/delta)^2)."""
+    delta = np.log(abs(u1) / abs(u2)) / n
+    if delta <= 0:
+        return 0.0
+    return float(1.0 / np.sqrt(1.0 + (2.0 * np.pi / delta) ** 2))
+
+
+@dataclass(frozen=True, slots=True)
+class FreeResponse:
+    """First-cycle characterisation of a free response (Table 3.1 style)."""
+
+    period_s: float | None
+    damping_ratio: float | None
+    t_peak1: float | None
+    t_peak2: float | None
+
+
+def free_response(t: NDArray[np.float64], u: NDArray[np.float64], t_start: float,
+                  min_prominence: float = 0.05) -> FreeResponse:
+    """Period and damping ratio of the first full cycle after ``t_start`` (eqs 3.1-3.2, n = 1).
+
+    The first extremum after ``t_start`` (either sign) and the next extremum of the same sign are one
+    cycle apart: ``T = t2 - t1``, ``delta = ln(u1/u2)``. Wiggles smaller than ``min_prominence``
+    times the largest excursion are ignored. Returns Nones when no full cycle follows.
+    """
+    sel = t >= t_start
+    tt, uu = t[sel], u[sel]
+    none = FreeResponse(None, None, None, None)
+    if uu.size < 5:
+        return none
+    amp = float(np.max(np.abs(uu)))
+    if amp <= 0.0:
+        return none
+    prom = min_prominence * amp
+    hi, _ = find_peaks(uu, prominence=prom)
+    lo, _ = find_peaks(-uu, prominence=prom)
+    ext = sorted([(int(i), 1) for i in hi] + [(int(i), -1) for i in lo])
+    if not ext:
+        return none
+    i1, sign = ext[0]
+    same = [i for i, sg in ext[1:] if sg == sign]
+    if not same:
+        return none
+    i2 = same[0]
+    zeta = log_decrement_damping(uu[i1], uu[i2])
+    return FreeResponse(float(tt[i2] - tt[i1]), zeta, float(tt[i1]), float(tt[i2]))
