@@ -1,1 +1,23 @@
-"""ris_twin.io."""
+"""ris_twin.io: the topic contract, the sample-block convention, MCAP bags (ROS 2 CDR, rosbag2 layout).
+
+No rclpy here: ROS message definitions are used only as schema text; nodes build message objects.
+"""
+from ris_twin.io.blocks import SAMPLE_LABEL, decode_block, encode_block, fill_float64_multiarray
+from ris_twin.io.contract import BLOCK_TYPE, QosSpec, TopicContract, TopicSpec, load_contract
+from ris_twin.io.errors import BagError, BlockError, ContractError, IoError
+
+__all__ = [
+    "BLOCK_TYPE",
+    "SAMPLE_LABEL",
+    "BagError",
+    "BlockError",
+    "ContractError",
+    "IoError",
+    "QosSpec",
+    "TopicContract",
+    "TopicSpec",
+    "decode_block",
+    "encode_block",
+    "fill_float64_multiarray",
+    "load_contract",
+]
