@@ -1,10 +1,166 @@
-"""The ``ris-twin`` command."""
+"""The ``ris-twin`` command: simulate, live, sweep, calibrate, view, analyze, bag, demo.
+
+The only module (with the node mains) that writes to stdout.
+"""
+from __future__ import annotations
+
+import argparse
+import json
 import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from ris_twin.errors import RisTwinError
+
+__all__ = ["main", "add_model_arguments", "params_from_args", "motion_from_args"]
+
+_START = time.perf_counter()
 
 
-def main(argv=None) -> int:
-    print("ris-twin: nothing yet")
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    """The platform and motion options shared by simulate and live."""
+    g = p.add_argument_group("platform (a preset, then overrides)")
+    g.add_argument("--preset", default="single", help="msg_config/presets/NAME.yaml or a path (default single)")
+    g.add_argument("--cabinets", type=int, help="number of ganged cabinets N (1..16)")
+    g.add_argument("--ecc-x", type=float, help="mass eccentricity e_x along X_t [m]")
+    g.add_argument("--ecc-y", type=float, help="mass eccentricity e_y along Y_t [m]")
+    g.add_argument("--mass", type=float, help="cabinet mass m [kg] (default 720)")
+    g.add_argument("--damping", choices=["calibrated", "theoretical", "none"],
+                   help="ball damping: eq 5.5 (calibrated), eq 4.14 (theoretical), none")
+    m = p.add_argument_group("ground motion")
+    m.add_argument("--motion", default="verteq2",
+                   help="pulse[:disp=0.15,vel=0.75] | verteq2 | file:PATH.AT2|.csv (default verteq2)")
+    m.add_argument("--scale", type=float, default=100.0, help="scaling [%%] (default 100)")
+    m.add_argument("--direction", default="side-to-side",
+                   help="front-to-back (0 deg, along Y_t) | side-to-side (90 deg, along X_t) | DEG")
+    m.add_argument("--duration", type=float, help="simulated time [s] (default: the record's length)")
+
+
+def params_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """PlatformParams from --preset and the overrides."""
+    from ris_twin.model import DampingParams, load_preset
+
+    params = load_preset(args.preset)
+    changes = {}
+    if args.cabinets is not None:
+        changes["n_cabinets"] = args.cabinets
+    if args.ecc_x is not None:
+        changes["ecc_x"] = args.ecc_x
+    if args.ecc_y is not None:
+        changes["ecc_y"] = args.ecc_y
+    if args.mass is not None:
+        changes["cabinet_mass"] = args.mass
+    if args.damping is not None:
+        changes["damping"] = DampingParams(model=args.damping)
+    return params.replace(**changes) if changes else params
+
+
+def motion_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """(GroundMotion, direction_deg) from --motion and --direction."""
+    from ris_twin.motion import load_motion, parse_direction
+
+    return load_motion(args.motion), parse_direction(args.direction)
+
+
+def _print_summary(s: dict, out: dict[str, str]) -> None:
+    imp = f"yes, at {s['impact_time_s']:.3f} s (bearing {s['impact_bearing']}, cabinet {s['impact_cabinet']})" \
+        if s["impact"] else "no"
+    per = "n/a (fewer than one free cycle)" if s["period_s"] is None else \
+        f"{s['period_s']:.3f} s, damping ratio {100 * s['damping_ratio']:.2f} %"
+    print(f"{s['motion']} at {s['scale_percent']:g} % ({s['pga_g']:.3f} g PGA), {s['direction_deg']:g} deg, "
+          f"N = {s['n_cabinets']}, e = ({s['ecc_m'][0]:g}, {s['ecc_m'][1]:g}) m, solver {s['solver']}")
+    print(f"  a_max   {s['a_max_g']:.3f} g        (eq 5.7; 0.25 operational / 0.30 allowable / 0.33 impact load)")
+    print(f"  d_max   {100 * s['d_max_m']:.2f} cm     (eq 5.8; capacity 18 cm)")
+    print(f"  theta   {s['theta_max_rad']:.4f} rad   ({s['theta_max_rad'] * 57.29578:.2f} deg)")
+    print(f"  impact  {imp}")
+    print(f"  free response: period {per}")
+    print(f"  wall time {s['wall_time_s']:.2f} s (integration {s['integration_wall_time_s']:.3f} s)")
+    for k, v in out.items():
+        print(f"  {k}: {v}")
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from ris_twin import simulation
+
+    params = params_from_args(args)
+    motion, direction = motion_from_args(args)
+    res = simulation.run(params, motion, direction_deg=direction, scale_percent=args.scale, solver=args.solver,
+                         dt=args.dt, duration=args.duration)
+    out: dict[str, str] = {}
+    if args.csv:
+        simulation.write_trajectory(args.csv, res)
+        out["trajectory"] = str(args.csv)
+    if args.plot:
+        from ris_twin.viz.figures import plot_run
+
+        plot_run(res, args.plot)
+        out["figure"] = str(args.plot)
+    summary = simulation.summary_dict(res, solver=args.solver, wall_time_s=time.perf_counter() - _START)
+    if args.json:
+        simulation.write_summary(args.json, summary)
+        out["summary"] = str(args.json)
+    if not args.quiet:
+        _print_summary(summary, out)
     return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The bundled default: pulse test and the VERTEQ-II-like record at 100 %, single cabinet, side-to-side."""
+    from ris_twin import simulation
+    from ris_twin.model import load_preset
+    from ris_twin.motion import load_motion
+    from ris_twin.viz.figures import plot_run
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    params = load_preset("single")
+    print(f"ris_twin demo: single cabinet (N = 1, m = {params.cabinet_mass:g} kg, e = (0, 0.122) m), side-to-side\n")
+    for name, spec in (("pulse", "pulse:disp=0.15,vel=0.75"), ("verteq2", "verteq2")):
+        t0 = time.perf_counter()
+        res = simulation.run(params, load_motion(spec), direction_deg=90.0, scale_percent=100.0)
+        files = {"summary": out / f"{name}_summary.json", "trajectory": out / f"{name}_traj.csv",
+                 "figure": out / f"{name}.png"}
+        simulation.write_trajectory(files["trajectory"], res)
+        plot_run(res, files["figure"])
+        summary = simulation.summary_dict(res, solver="realtime", wall_time_s=time.perf_counter() - t0)
+        simulation.write_summary(files["summary"], summary)
+        _print_summary(summary, {k: str(v) for k, v in files.items()})
+        print()
+    print(f"outputs are in {out.resolve()}/")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ris-twin", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("simulate", help="run the RIS model on one ground motion")
+    add_model_arguments(s)
+    s.add_argument("--solver", choices=["realtime", "reference"], default="realtime")
+    s.add_argument("--dt", type=float, default=1e-3, help="output grid / real-time step [s] (default 0.001)")
+    s.add_argument("--json", type=Path, help="write SUMMARY.json")
+    s.add_argument("--csv", type=Path, help="write TRAJ.csv")
+    s.add_argument("--plot", type=Path, help="write the four-panel figure (PNG)")
+    s.add_argument("--quiet", action="store_true", help="no summary on stdout")
+    s.set_defaults(func=cmd_simulate)
+
+    d = sub.add_parser("demo", help="the bundled default end to end")
+    d.add_argument("--out", default="out", help="output folder (default out/)")
+    d.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except RisTwinError as exc:
+        print(f"ris-twin {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
 
 
 if __name__ == "__main__":

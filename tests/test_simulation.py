@@ -1,0 +1,44 @@
+"""The thesis comparisons of the simulate contract: Table 3.1 pulse tests, stepper vs reference."""
+import numpy as np
+import pytest
+
+from ris_twin import simulation
+from ris_twin.model import load_preset
+from ris_twin.motion import load_motion, verteq2
+
+# Table 3.1, bare steel dishes, front-to-back: (period s, damping ratio)
+TABLE_3_1 = {"single": (1.84, 0.0370), "ganged2": (1.87, 0.0400)}
+
+
+@pytest.mark.parametrize("preset", ["single", "ganged2"])
+def test_pulse_test_period_and_damping_against_table_3_1(preset):
+    """15-cm pulse at 75 cm/s, calibrated bare-steel model: period within 10 %, damping within 2 pp."""
+    res = simulation.run(load_preset(preset), load_motion("pulse:disp=0.15,vel=0.75"), direction_deg=0.0,
+                         duration=25.0)
+    period, zeta = TABLE_3_1[preset]
+    assert res.period_s == pytest.approx(period, rel=0.10)
+    assert abs(res.damping_ratio - zeta) <= 0.02
+    assert not res.response.impact
+    assert res.response.theta_max_rad <= 1e-9  # front-to-back: no rotation
+
+
+@pytest.mark.parametrize("preset", ["single", "ganged2"])
+@pytest.mark.parametrize("direction", [0.0, 90.0])
+def test_realtime_stepper_agrees_with_reference_on_the_50_percent_record(preset, direction):
+    params = load_preset(preset)
+    motion = verteq2()
+    rt = simulation.run(params, motion, direction_deg=direction, scale_percent=50.0, dt=1e-3)
+    ref = simulation.run(params, motion, direction_deg=direction, scale_percent=50.0, dt=1e-3, solver="reference")
+    assert not ref.response.impact
+    du = np.abs(rt.trajectory.states[:, 0:2] - ref.trajectory.states[:, 0:2]).max()
+    assert du <= 1e-3
+    assert rt.response.d_max_m == pytest.approx(ref.response.d_max_m, abs=1e-3)
+
+
+def test_summary_has_the_contract_fields():
+    res = simulation.run(load_preset("single"), load_motion("pulse"), direction_deg=90.0, duration=8.0)
+    s = simulation.summary_dict(res, solver="realtime", wall_time_s=0.1)
+    for key in ("a_max_g", "d_max_m", "theta_max_rad", "impact", "impact_time_s", "period_s", "damping_ratio",
+                "n_cabinets", "solver", "wall_time_s"):
+        assert key in s
+    assert s["n_cabinets"] == 1 and s["impact"] is False and s["impact_time_s"] is None
