@@ -26,7 +26,8 @@ class RunResult:
     """Everything one run produced."""
 
     params: PlatformParams
-    motion: GroundMotion
+    motion: GroundMotion          # as scaled and applied
+    motion_name: str              # the record's own name (before scaling)
     direction_deg: float
     scale_percent: float
     trajectory: Trajectory
@@ -53,7 +54,7 @@ def run(params: PlatformParams, motion: GroundMotion, *, direction_deg: float, s
     t_free = scaled.last_significant_time() if scaled.pga > 0 else 0.0
     u_long = traj.states[:, 0:2] @ direction_vector(direction_deg)
     fr = free_response(traj.t, u_long, t_free)
-    return RunResult(params, scaled, direction_deg, scale_percent, traj, resp, fr.period_s, fr.damping_ratio,
+    return RunResult(params, scaled, motion.name, direction_deg, scale_percent, traj, resp, fr.period_s, fr.damping_ratio,
                      t_free, time.perf_counter() - start)
 
 
@@ -81,7 +82,7 @@ def summary_dict(res: RunResult, *, solver: str, wall_time_s: float) -> dict[str
         "ecc_m": [p.ecc_x, p.ecc_y],
         "cabinet_mass_kg": p.cabinet_mass,
         "damping_model": p.damping.model,
-        "motion": res.motion.name,
+        "motion": res.motion_name,
         "motion_source": res.motion.source,
         "scale_percent": res.scale_percent,
         "direction_deg": res.direction_deg,

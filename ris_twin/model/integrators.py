@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 
 from ris_twin.model import _kernels
 from ris_twin.model.dynamics import ModelArrays, model_arrays, rhs
@@ -148,6 +147,8 @@ def simulate_realtime(params: PlatformParams, exc: Excitation, dt: float, durati
 def simulate_reference(params: PlatformParams, exc: Excitation, dt: float, duration: float,
                        y0: NDArray[np.float64] | None = None) -> Trajectory:
     """Adaptive DOP853 (rtol 1e-8, atol 1e-10), restarted at every slope change of the input."""
+    from scipy.integrate import solve_ivp  # imported here: scipy.integrate costs 0.6 s of start-up
+
     n, t = _grid(dt, duration)
     arrays = model_arrays(params)
     y = np.zeros(params.n_states) if y0 is None else np.array(y0, dtype=np.float64)

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import find_peaks
 
 from ris_twin.model import geometry
 from ris_twin.model.dynamics import bearing_kinematics
@@ -118,32 +117,51 @@ class FreeResponse:
     t_peak2: float | None
 
 
+def _half_cycle_extrema(u: NDArray[np.float64], band: float) -> list[int]:
+    """Index of the extremum in each half cycle, half cycles split where u crosses zero with hysteresis.
+
+    A crossing counts only once u has gone past the opposite band edge (+-band), so wiggles smaller
+    than ``band`` about zero do not split a half cycle. Written by hand (a few lines of numpy) to
+    keep scipy.signal's 0.7 s import out of every ``ris-twin simulate``.
+    """
+    state = np.zeros(u.size, dtype=np.int8)
+    state[u > band] = 1
+    state[u < -band] = -1
+    idx = np.flatnonzero(state)
+    if idx.size == 0:
+        return []
+    s = state[idx]
+    starts = idx[np.concatenate([[True], s[1:] != s[:-1]])]
+    bounds = list(starts) + [u.size]
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        seg = u[a:b]
+        out.append(a + int(np.argmax(seg) if state[a] > 0 else np.argmin(seg)))
+    return out
+
+
 def free_response(t: NDArray[np.float64], u: NDArray[np.float64], t_start: float,
-                  min_prominence: float = 0.05) -> FreeResponse:
+                  band_fraction: float = 0.05) -> FreeResponse:
     """Period and damping ratio of the first full cycle after ``t_start`` (eqs 3.1-3.2, n = 1).
 
-    The first extremum after ``t_start`` (either sign) and the next extremum of the same sign are one
-    cycle apart: ``T = t2 - t1``, ``delta = ln(u1/u2)``. Wiggles smaller than ``min_prominence``
-    times the largest excursion are ignored. Returns Nones when no full cycle follows.
+    The free response is split into half cycles at its zero crossings; the first complete half
+    cycle's extremum u1 (either sign) and the extremum two half cycles later u2 (same sign, one
+    cycle on) give ``T = t2 - t1`` and ``delta = ln(u1/u2)``. Oscillations smaller than
+    ``band_fraction`` of the largest excursion are ignored. Nones when no full cycle follows.
     """
+    none = FreeResponse(None, None, None, None)
     sel = t >= t_start
     tt, uu = t[sel], u[sel]
-    none = FreeResponse(None, None, None, None)
     if uu.size < 5:
         return none
     amp = float(np.max(np.abs(uu)))
     if amp <= 0.0:
         return none
-    prom = min_prominence * amp
-    hi, _ = find_peaks(uu, prominence=prom)
-    lo, _ = find_peaks(-uu, prominence=prom)
-    ext = sorted([(int(i), 1) for i in hi] + [(int(i), -1) for i in lo])
-    if not ext:
+    ext = _half_cycle_extrema(uu, band_fraction * amp)
+    # the first half cycle may have started before t_start: use complete ones only
+    ext = ext[1:] if ext and ext[0] == 0 else ext
+    if len(ext) < 3:
         return none
-    i1, sign = ext[0]
-    same = [i for i, sg in ext[1:] if sg == sign]
-    if not same:
-        return none
-    i2 = same[0]
+    i1, i2 = ext[0], ext[2]
     zeta = log_decrement_damping(uu[i1], uu[i2])
     return FreeResponse(float(tt[i2] - tt[i1]), zeta, float(tt[i1]), float(tt[i2]))

@@ -57,7 +57,7 @@ def plot_run(res: RunResult, path: str | Path, title: str | None = None) -> None
         axis.grid(True, alpha=0.3)
     ax[0, 0].legend(loc="upper right")
     ax[0, 1].legend(loc="upper right")
-    fig.suptitle(title or f"{res.motion.name} {res.scale_percent:g} %, N = {p.n_cabinets}, "
+    fig.suptitle(title or f"{res.motion_name} {res.scale_percent:g} %, N = {p.n_cabinets}, "
                  f"e = ({p.ecc_x:g}, {p.ecc_y:g}) m, {res.direction_deg:g} deg")
     fig.savefig(path, dpi=110)
     plt.close(fig)
