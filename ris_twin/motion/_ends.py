@@ -38,3 +38,37 @@ def fix_ends(a: NDArray[np.float64], dt: float, b1: NDArray[np.float64],
     va, da = end_values(out, dt)
     c = np.linalg.solve(np.array([[v1, v2], [d1, d2]]), np.array([v_end - va, d_end - da]))
     return out + c[0] * b1 + c[1] * b2
+
+
+def remove_drift(a: NDArray[np.float64], dt: float, weight: NDArray[np.float64], degree: int
+                 ) -> NDArray[np.float64]:
+    """Baseline correction: subtract the slow drift of the displacement, then zero the ends.
+
+    The correction is ``weight(t) * sum_k c_k P_k(s)`` (Legendre polynomials ``P_k`` of
+    ``s = 2 t / T - 1``, k <= ``degree``), its coefficients fitted by least squares so that its
+    double integral matches the displacement of ``a``; with ``weight`` a smooth envelope that is zero
+    at both ends, the correction only holds periods longer than about ``2 T / degree``. Finally
+    ``fix_ends`` sets the end velocity and displacement exactly to zero.
+
+    Args:
+        a: acceleration, shape (n,) [m/s^2 or any unit].
+        dt: sample interval [s].
+        weight: envelope, shape (n,).
+        degree: highest Legendre degree (>= 1).
+    """
+    n = a.size
+    s = np.linspace(-1.0, 1.0, n)
+    basis = [weight * np.polynomial.legendre.Legendre.basis(k)(s) for k in range(degree + 1)]
+
+    def disp(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return cumulative_trapezoid(cumulative_trapezoid(x, dx=dt, initial=0.0), dx=dt,
+                                    initial=0.0)
+
+    a0 = fix_ends(a, dt, basis[0], basis[1])
+    if degree < 2:
+        return a0
+    # fit only with shapes of zero end velocity and displacement, so the ends stay exact
+    shapes = [fix_ends(b, dt, basis[0], basis[1]) for b in basis[2:]]
+    mat = np.column_stack([disp(b) for b in shapes])
+    coef, *_ = np.linalg.lstsq(mat, disp(a0), rcond=None)
+    return a0 - np.column_stack(shapes) @ coef

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ris_twin.motion.errors import MotionError
 from ris_twin.motion.ground_motion import G, GroundMotion
 
-__all__ = ["RequiredSpectrum", "load_rrs", "response_spectrum", "RRS_PATH"]
+__all__ = ["RRS_PATH", "RequiredSpectrum", "RrsCheck", "check_rrs", "load_rrs", "response_spectrum"]
 
 RRS_PATH = Path(__file__).resolve().parent.parent / "data" / "gr63_zone4_rrs.csv"
 """The shipped copy of ``shared/data/gr63_zone4_rrs.csv`` (GR-63 Zone 4, 2 % damping)."""
@@ -33,17 +33,24 @@ def psa_g(ag_g: NDArray[np.float64], dt: float, freqs_hz: NDArray[np.float64],
           damping: float) -> NDArray[np.float64]:
     """Pseudo-spectral acceleration [g] of ``ag_g`` [g] sampled at ``dt`` (no validation).
 
-    The record is zero-padded by three decay time constants ``1 / (2 pi zeta f_min)`` (at most
-    120 s) because pyrotd works in the frequency domain, i.e. on a periodic record: without
-    padding the oscillator's free vibration at the end wraps round onto the start.
+    pyrotd works in the frequency domain, i.e. on a periodic record: without padding, the
+    oscillator's free vibration after the record end wraps round onto the start. The record is
+    therefore zero-padded by three decay time constants ``1 / (2 pi zeta f)`` (at most 120 s). To
+    keep the high frequencies cheap, the oscillators are taken in octave groups, each padded for
+    the lowest frequency of its group.
     """
-    pad = min(_RING_TIME_CONSTANTS / (2 * math.pi * damping * float(np.min(freqs_hz))), _MAX_PAD)
-    n = ag_g.size + int(math.ceil(pad / dt))
-    n_fft = 1 << (n - 1).bit_length()
-    x = np.zeros(n_fft)
-    x[: ag_g.size] = ag_g
-    resp = pyrotd.calc_spec_accels(dt, x, freqs_hz, damping)
-    return np.asarray(resp.spec_accel, dtype=np.float64)
+    out = np.empty(freqs_hz.size)
+    octave = np.floor(np.log2(freqs_hz / float(np.min(freqs_hz)))).astype(int)
+    for k in np.unique(octave):
+        sel = octave == k
+        f = freqs_hz[sel]
+        pad = min(_RING_TIME_CONSTANTS / (2 * math.pi * damping * float(np.min(f))), _MAX_PAD)
+        n = ag_g.size + int(math.ceil(pad / dt))
+        x = np.zeros(1 << (n - 1).bit_length())
+        x[: ag_g.size] = ag_g
+        resp = pyrotd.calc_spec_accels(dt, x, f, damping)
+        out[sel] = np.asarray(resp.spec_accel, dtype=np.float64)
+    return out
 
 
 def response_spectrum(motion: GroundMotion, freqs_hz: NDArray[np.float64],
@@ -147,3 +154,46 @@ def load_rrs(path: str | Path | None = None) -> RequiredSpectrum:
             raise MotionError(f"line {i}", ln, "must be two numbers 'frequency_hz,acceleration_g'",
                               src) from None
     return RequiredSpectrum(np.asarray(freqs), np.asarray(accs), src)
+
+
+@dataclass(frozen=True, slots=True)
+class RrsCheck:
+    """How a test response spectrum (TRS) compares with an RRS (GR-63: TRS >= RRS over 1-50 Hz,
+    TRS <= 1.3 RRS over 1-7 Hz).
+
+    Args:
+        min_ratio: min TRS/RRS over [1, 50] Hz.
+        min_ratio_hz: where it occurs [Hz].
+        max_ratio_low: max TRS/RRS over [1, 7] Hz.
+        max_ratio_low_hz: where it occurs [Hz].
+        n_freqs: number of log-spaced check frequencies over [1, 50] Hz.
+    """
+
+    min_ratio: float
+    min_ratio_hz: float
+    max_ratio_low: float
+    max_ratio_low_hz: float
+    n_freqs: int
+
+    @property
+    def passed(self) -> bool:
+        """TRS >= RRS over 1-50 Hz and TRS <= 1.3 RRS over 1-7 Hz."""
+        return self.min_ratio >= 1.0 and self.max_ratio_low <= 1.3
+
+
+def check_rrs(motion: GroundMotion, rrs: RequiredSpectrum | None = None, n_freqs: int = 400,
+              damping: float = 0.02) -> RrsCheck:
+    """Compare the 2 %-damped spectrum of ``motion`` with ``rrs`` (default GR-63 Zone 4).
+
+    Raises:
+        MotionError: ``n_freqs`` < 2, or the RRS does not cover 1-50 Hz.
+    """
+    if n_freqs < 2:
+        raise MotionError("check_rrs.n_freqs", n_freqs, "must be >= 2")
+    r = load_rrs() if rrs is None else rrs
+    f = np.geomspace(1.0, 50.0, n_freqs)
+    ratio = response_spectrum(motion, f, damping) / r.at(f)
+    low = f <= 7.0
+    i = int(np.argmin(ratio))
+    j = int(np.argmax(np.where(low, ratio, -np.inf)))
+    return RrsCheck(float(ratio[i]), float(f[i]), float(ratio[j]), float(f[j]), n_freqs)
