@@ -1,1 +1,18 @@
-"""ris_twin.study."""
+"""ris_twin.study: sweeps (incremental dynamic analysis), performance curves, calibration (thesis Ch. 5.4-5.6).
+
+Local (threads over the nogil batch kernel) or Dask (LocalCluster or a remote scheduler); every
+trial is deterministic, so the scheduler does not change a single bit of the results.
+"""
+from ris_twin.study.cli_sweep import add_sweep_arguments, run_sweep_cli
+from ris_twin.study.curves import performance_curves
+from ris_twin.study.errors import CalibrationError, StudyError
+from ris_twin.study.grid import Trial, build_trials, parse_cabinets, parse_ecc, parse_scales
+from ris_twin.study.inputs import load_motions, parse_directions
+from ris_twin.study.runner import RESULT_COLUMNS, classify, run_trials
+from ris_twin.study.sweep import SweepResult, run_sweep
+
+__all__ = [
+    "add_sweep_arguments", "run_sweep_cli", "performance_curves", "CalibrationError", "StudyError", "Trial",
+    "build_trials", "parse_cabinets", "parse_ecc", "parse_scales", "load_motions", "parse_directions",
+    "RESULT_COLUMNS", "classify", "run_trials", "SweepResult", "run_sweep",
+]

@@ -1,0 +1,65 @@
+"""The ``ris-twin sweep`` command: options and the entry point (the only stdout writer here)."""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from ris_twin.errors import RisTwinError
+from ris_twin.study.grid import (DEFAULT_CABINETS, DEFAULT_DIRECTIONS, DEFAULT_ECC, DEFAULT_SCALES, parse_cabinets,
+                                 parse_ecc, parse_scales)
+from ris_twin.study.inputs import load_motions, parse_directions
+from ris_twin.study.runner import parse_scheduler
+
+__all__ = ["add_sweep_arguments", "run_sweep_cli"]
+
+log = logging.getLogger(__name__)
+
+
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``sweep`` options to ``parser`` (defaults: the thesis' 640-trial study)."""
+    a = parser.add_argument
+    a("--motion", default="verteq2", help="verteq2 | file:PATH | dir:FOLDER (default verteq2)")
+    a("--scales", default=DEFAULT_SCALES, help="START:STOP:STEP or a,b,c in %% (default 5:100:5)")
+    a("--cabinets", default=DEFAULT_CABINETS, help="numbers of cabinets (default 1,2,4,8)")
+    a("--ecc", default=DEFAULT_ECC, help="eccentricities e_y in m (default 0,0.12,0.24,0.36)")
+    a("--directions", default=DEFAULT_DIRECTIONS, help="front-to-back,side-to-side or degrees")
+    a("--scheduler", default="local", help="local | dask-local:N | tcp://HOST:PORT (default local)")
+    a("--workers", type=int, default=None, help="threads for --scheduler local (default: all cores)")
+    a("--dt", type=float, default=1e-3, help="integration step in s (default 0.001)")
+    a("--out", required=True, help="results folder")
+    return parser
+
+
+def run_sweep_cli(args: argparse.Namespace) -> int:
+    """Run ``ris-twin sweep``; returns the exit status (0 ok, 2 bad input)."""
+    from tqdm import tqdm
+
+    from ris_twin.study.sweep import run_sweep
+
+    try:
+        scales = parse_scales(args.scales)
+        cabinets = parse_cabinets(args.cabinets)
+        eccs = parse_ecc(args.ecc)
+        directions = parse_directions(args.directions)
+        parse_scheduler(args.scheduler)
+        if args.workers is not None and args.workers < 1:
+            from ris_twin.study.errors import StudyError
+
+            raise StudyError("--workers", args.workers, "must be >= 1")
+        motions = load_motions(args.motion)
+        total = len(motions) * len(scales) * len(cabinets) * len(eccs) * len(directions)
+        with tqdm(total=total, unit="trial", desc="sweep", disable=None, file=sys.stderr) as bar:
+            def progress(done: int, _total: int) -> None:
+                bar.n = done
+                bar.refresh()
+
+            res = run_sweep(motions, scales, cabinets, eccs, directions, args.out, dt=args.dt,
+                            scheduler=args.scheduler, workers=args.workers, progress=progress)
+    except RisTwinError as exc:
+        print(f"ris-twin sweep: error: {exc}", file=sys.stderr)  # noqa: T201
+        return 2
+    print(f"{len(res.results)} trials ({res.n_run} run, {res.n_skipped} resumed) in "  # noqa: T201
+          f"{res.wall_time_s:.1f} s -> {args.out}/results.csv, results.parquet, {len(res.figures)} figures")
+    print(res.curves.to_string(index=False))  # noqa: T201
+    return 0

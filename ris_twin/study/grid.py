@@ -1,0 +1,121 @@
+"""The trial grid of an incremental dynamic analysis (thesis Ch. 5.5.3) and its option syntax.
+
+The thesis' study: VERTEQ-II scaled "from 0 to 100 % at increments of 5 %", N = 1, 2, 4, 8, the
+eccentricity e_y = 0, 12, 24, 36 cm and two directions, "640 trials". 0..100 % in 5 % steps are 21
+scales (672 trials); 640 = 20 x 4 x 4 x 2 is reproduced only by 20 scales, i.e. 5..100 % (the 0 %
+trial is trivially at rest and was evidently not counted or not run). The default grid is therefore
+``5:100:5``: 640 trials.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ris_twin.study.errors import StudyError
+
+__all__ = ["Trial", "DEFAULT_SCALES", "DEFAULT_CABINETS", "DEFAULT_ECC", "DEFAULT_DIRECTIONS",
+           "parse_scales", "parse_cabinets", "parse_ecc", "build_trials"]
+
+DEFAULT_SCALES = "5:100:5"
+DEFAULT_CABINETS = "1,2,4,8"
+DEFAULT_ECC = "0,0.12,0.24,0.36"
+DEFAULT_DIRECTIONS = "front-to-back,side-to-side"
+
+
+@dataclass(frozen=True, slots=True)
+class Trial:
+    """One trial of the sweep (eccentricity along Y_t as the thesis: e = (0, ecc_m)).
+
+    Attributes:
+        motion: the record's name.
+        scale: ground-motion scale (%).
+        n_cabinets: N.
+        ecc_m: e_y (m).
+        direction_deg: loading direction (deg, 0 = front-to-back = Y_t).
+        dt: integration step (s).
+    """
+
+    motion: str
+    scale: float
+    n_cabinets: int
+    ecc_m: float
+    direction_deg: float
+    dt: float
+
+    @property
+    def trial_id(self) -> str:
+        """A stable text key: the same trial always has the same id (resume key)."""
+        return (f"{self.motion}|s={self.scale:g}|N={self.n_cabinets}|e={self.ecc_m:g}"
+                f"|d={self.direction_deg:g}|dt={self.dt:g}")
+
+    @property
+    def config(self) -> tuple[str, int, float, float]:
+        """The configuration this trial belongs to (all scales of it form one Dask task)."""
+        return (self.motion, self.n_cabinets, self.ecc_m, self.direction_deg)
+
+
+def _number(tok: str, option: str, text: str) -> float:
+    try:
+        x = float(tok)
+    except ValueError:
+        x = math.nan
+    if not math.isfinite(x):
+        raise StudyError(option, text, f"{tok!r} is not a finite number") from None
+    return x
+
+
+def parse_scales(text: str, option: str = "--scales") -> list[float]:
+    """Scales in % from ``START:STOP:STEP`` (STOP included) or ``a,b,c``.
+
+    Raises:
+        StudyError: bad syntax, negative scale, zero/negative step, or an empty list.
+    """
+    t = text.strip()
+    if not t:
+        raise StudyError(option, text, "must be START:STOP:STEP or a comma list such as 25,50,100")
+    if ":" in t:
+        parts = t.split(":")
+        if len(parts) != 3:
+            raise StudyError(option, text, "range syntax is START:STOP:STEP, e.g. 0:100:5")
+        a, b, h = (_number(p, option, text) for p in parts)
+        if h <= 0 or b < a:
+            raise StudyError(option, text, "needs STEP > 0 and STOP >= START")
+        n = int(math.floor((b - a) / h + 1e-9)) + 1
+        vals = [round(a + k * h, 10) for k in range(n)]
+    else:
+        vals = [_number(p, option, text) for p in t.split(",") if p.strip()]
+    if not vals or any(v < 0 for v in vals):
+        raise StudyError(option, text, "scales must be >= 0 % and at least one is needed")
+    return sorted(set(vals))
+
+
+def parse_cabinets(text: str, option: str = "--cabinets") -> list[int]:
+    """Numbers of cabinets ``1,2,4,8`` (each an integer in [1, 16])."""
+    out: list[int] = []
+    for tok in text.split(","):
+        x = _number(tok.strip(), option, text) if tok.strip() else math.nan
+        if not (math.isfinite(x) and x.is_integer() and 1 <= x <= 16):
+            raise StudyError(option, text, "must be a comma list of integers in [1, 16]")
+        out.append(int(x))
+    return sorted(set(out))
+
+
+def parse_ecc(text: str, option: str = "--ecc") -> list[float]:
+    """Eccentricities e_y in m, ``0,0.12,0.24,0.36`` (each |e| <= 0.5 m = l_y / 2)."""
+    out: list[float] = []
+    for tok in text.split(","):
+        if not tok.strip():
+            raise StudyError(option, text, "must be a comma list of eccentricities in m")
+        x = _number(tok.strip(), option, text)
+        if abs(x) > 0.5:
+            raise StudyError(option, text, f"{x:g} m is outside [-0.5, 0.5] m (l_y / 2)")
+        out.append(x)
+    return sorted(set(out))
+
+
+def build_trials(motions: Sequence[str], scales: Sequence[float], cabinets: Sequence[int],
+                 eccs: Sequence[float], directions: Sequence[float], dt: float) -> list[Trial]:
+    """The full factorial grid, ordered config by config (motion, N, ecc, direction, then scale)."""
+    return [Trial(m, float(s), int(n), float(e), float(d), float(dt))
+            for m in motions for n in cabinets for e in eccs for d in directions for s in scales]

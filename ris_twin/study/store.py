@@ -1,0 +1,116 @@
+"""The results folder: ``partial.csv`` (append-only resume log) and the final tidy tables.
+
+Each finished trial is appended to ``DIR/partial.csv`` as one flushed line keyed by ``trial_id``; a
+rerun reads it and skips those trials. Floats are written with ``repr`` (shortest round-trip form),
+so a value read back is bit-identical to the computed one. A torn last line (the process was killed
+while writing) is ignored and that trial is run again.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ris_twin.study.errors import StudyError
+from ris_twin.study.runner import RESULT_COLUMNS
+
+__all__ = ["PartialLog", "read_partial", "write_results", "PARTIAL_NAME"]
+
+PARTIAL_NAME = "partial.csv"
+_DTYPES = {"scale": float, "n_cabinets": int, "ecc_m": float, "direction_deg": float, "dt": float,
+           "a_max_g": float, "d_max_m": float, "theta_max_rad": float}
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "True" if v else "False"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _parse(rec: dict[str, str]) -> dict[str, Any]:
+    out: dict[str, Any] = dict(rec)
+    for k, f in _DTYPES.items():
+        out[k] = f(rec[k])
+    out["impact"] = rec["impact"] == "True"
+    out["impact_time_s"] = float(rec["impact_time_s"]) if rec["impact_time_s"] else math.nan
+    out["impact_bearing"] = int(rec["impact_bearing"]) if rec["impact_bearing"] else pd.NA
+    return out
+
+
+def read_partial(path: Path) -> dict[str, dict[str, Any]]:
+    """Finished rows by trial id (last one wins); missing file -> empty.
+
+    Raises:
+        StudyError: the file exists but its header is not the results header.
+    """
+    if not path.is_file():
+        return {}
+    rows: dict[str, dict[str, Any]] = {}
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, None)
+        if header is None:
+            return {}
+        if header != RESULT_COLUMNS:
+            raise StudyError(str(path), header, f"is not a sweep partial log (header must be {RESULT_COLUMNS})")
+        for rec in reader:
+            if len(rec) != len(RESULT_COLUMNS):
+                continue  # torn line
+            try:
+                row = _parse(dict(zip(RESULT_COLUMNS, rec)))
+            except (ValueError, KeyError):
+                continue
+            rows[row["trial_id"]] = row
+    return rows
+
+
+class PartialLog:
+    """Append-only writer of ``partial.csv`` (a context manager); one flushed line per trial."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        fresh = not path.is_file() or path.stat().st_size == 0
+        if not fresh:
+            with path.open("rb") as fh:  # make sure a torn last line does not glue onto the next
+                fh.seek(-1, 2)
+                ends_nl = fh.read(1) == b"\n"
+        self._fh = path.open("a", newline="", encoding="utf-8")
+        self._w = csv.writer(self._fh, lineterminator="\n")
+        if fresh:
+            self._w.writerow(RESULT_COLUMNS)
+        elif not ends_nl:
+            self._fh.write("\n")
+        self._fh.flush()
+
+    def append(self, row: dict[str, Any]) -> None:
+        """Write one finished trial."""
+        self._w.writerow([_cell(row[c]) for c in RESULT_COLUMNS])
+        self._fh.flush()
+
+    def close(self) -> None:
+        """Close the file."""
+        self._fh.close()
+
+    def __enter__(self) -> PartialLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def write_results(rows: list[dict[str, Any]], out_dir: Path) -> pd.DataFrame:
+    """Write ``results.csv`` and ``results.parquet`` (rows in the given order); returns the table."""
+    df = pd.DataFrame(rows, columns=RESULT_COLUMNS)
+    df["impact_time_s"] = pd.to_numeric(df["impact_time_s"], errors="coerce").astype(float)
+    df["impact_bearing"] = pd.array(df["impact_bearing"].where(df["impact_bearing"].notna(), None), dtype="Int64")
+    df["impact"] = df["impact"].astype(bool)
+    df.to_csv(out_dir / "results.csv", index=False, float_format=None)
+    df.to_parquet(out_dir / "results.parquet", index=False)
+    return df
