@@ -1,1 +1,23 @@
-"""ris_twin.twin."""
+"""ris_twin.twin: the ROS-free streaming twin engine.
+
+Takes DAQ sample blocks (table displacement and acceleration, optional string pots and platform
+accelerometers), steps the model one RK4 step per sample, emits state, cabinet accelerations
+(eq 5.6), the measured pose and residual, and the alarms of thesis Ch. 5.5.2. See docs/twin.md.
+"""
+from ris_twin.twin.blocks import ALARM_KINDS, AlarmEvent, InputBlock, OutputBlock, block_columns, state_names
+from ris_twin.twin.config import AlarmConfig, TwinConfig
+from ris_twin.twin.engine import TwinEngine
+from ris_twin.twin.errors import TwinError
+
+__all__ = [
+    "ALARM_KINDS",
+    "AlarmConfig",
+    "AlarmEvent",
+    "InputBlock",
+    "OutputBlock",
+    "TwinConfig",
+    "TwinEngine",
+    "TwinError",
+    "block_columns",
+    "state_names",
+]
