@@ -5,19 +5,26 @@ No rclpy here: ROS message definitions are used only as schema text; nodes build
 from ris_twin.io.blocks import SAMPLE_LABEL, decode_block, encode_block, fill_float64_multiarray
 from ris_twin.io.contract import BLOCK_TYPE, QosSpec, TopicContract, TopicSpec, load_contract
 from ris_twin.io.errors import BagError, BlockError, ContractError, IoError
+from ris_twin.io.mcap_reader import BagReader, BagTopic, bag_files, open_bag
+from ris_twin.io.mcap_writer import BagWriter
 
 __all__ = [
     "BLOCK_TYPE",
     "SAMPLE_LABEL",
     "BagError",
+    "BagReader",
+    "BagTopic",
+    "BagWriter",
     "BlockError",
     "ContractError",
     "IoError",
     "QosSpec",
     "TopicContract",
     "TopicSpec",
+    "bag_files",
     "decode_block",
     "encode_block",
     "fill_float64_multiarray",
     "load_contract",
+    "open_bag",
 ]
