@@ -7,6 +7,8 @@ accelerometers), steps the model one RK4 step per sample, emits state, cabinet a
 from ris_twin.twin.blocks import ALARM_KINDS, AlarmEvent, InputBlock, OutputBlock, block_columns, state_names
 from ris_twin.twin.config import AlarmConfig, TwinConfig
 from ris_twin.twin.engine import TwinEngine
+from ris_twin.twin.replay_check import replay_check, replay_outputs
+from ris_twin.twin.synthetic import SyntheticTest, default_layout, synthetic_test
 from ris_twin.twin.errors import TwinError
 
 __all__ = [
@@ -17,7 +19,12 @@ __all__ = [
     "OutputBlock",
     "TwinConfig",
     "TwinEngine",
+    "SyntheticTest",
     "TwinError",
     "block_columns",
+    "default_layout",
+    "replay_check",
+    "replay_outputs",
     "state_names",
+    "synthetic_test",
 ]
