@@ -7,6 +7,7 @@ from ris_twin.io.contract import BLOCK_TYPE, QosSpec, TopicContract, TopicSpec, 
 from ris_twin.io.errors import BagError, BlockError, ContractError, IoError
 from ris_twin.io.mcap_reader import BagReader, BagTopic, bag_files, open_bag
 from ris_twin.io.mcap_writer import BagWriter
+from ris_twin.io.recover import RecoverReport, recover_bag
 
 __all__ = [
     "BLOCK_TYPE",
@@ -19,6 +20,7 @@ __all__ = [
     "ContractError",
     "IoError",
     "QosSpec",
+    "RecoverReport",
     "TopicContract",
     "TopicSpec",
     "bag_files",
@@ -27,4 +29,5 @@ __all__ = [
     "fill_float64_multiarray",
     "load_contract",
     "open_bag",
+    "recover_bag",
 ]

@@ -37,6 +37,17 @@ def qos_profile(qos: QosSpec | None) -> dict[str, Any]:
     }
 
 
+def qos_from_yaml(text: str) -> QosSpec | None:
+    """The first offered profile of channel metadata ``offered_qos_profiles`` (None if unreadable)."""
+    from ris_twin.io.contract import QosSpec  # noqa: PLC0415 - contract imports nothing of this module
+
+    try:
+        p = yaml.safe_load(text)[0]
+        return QosSpec(str(p["reliability"]), str(p["durability"]), int(p["depth"]))
+    except Exception:  # noqa: BLE001 - foreign or older metadata: fall back to the default profile
+        return None
+
+
 def qos_yaml(qos: QosSpec | None) -> str:
     """The channel metadata value ``offered_qos_profiles``: a YAML list with one profile."""
     return yaml.safe_dump([qos_profile(qos)], sort_keys=False, default_flow_style=False)

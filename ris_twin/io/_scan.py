@@ -53,6 +53,8 @@ class Scan:
     problems: list[Problem] = field(default_factory=list)
     complete: bool = False  # a footer and the closing magic were read
     end_offset: int = 0  # first byte not read as a good record
+    size: int = 0  # file size in bytes
+    partial_chunk: tuple[int, int] | None = None  # (start, end) log time of a chunk cut short
 
 
 def _chunk_records(chunk: Chunk) -> Iterator[tuple[int, int, bytes]]:
@@ -105,6 +107,7 @@ def scan(path: Path, result: Scan) -> Iterator[tuple[int, Message]]:
             return
         f.seek(0, 2)
         size = f.tell()
+        result.size = size
         off = 8
         f.seek(off)
         while True:
@@ -118,7 +121,10 @@ def scan(path: Path, result: Scan) -> Iterator[tuple[int, Message]]:
                 return
             op, length = head[0], int.from_bytes(head[1:], "little")
             if length > _MAX_RECORD or off + 9 + length > size:
-                result.problems.append(Problem(off, f"record (opcode 0x{op:02x}, {length} bytes) runs past the end of the file (truncated)"))
+                if op == Opcode.CHUNK and off + 9 + 16 <= size:  # the chunk's time range comes first
+                    t = f.read(16)
+                    result.partial_chunk = (int.from_bytes(t[:8], "little"), int.from_bytes(t[8:], "little"))
+                result.problems.append(Problem(off, f"record (opcode 0x{op:02x}, {length} bytes) runs past the end of the file (truncated or corrupt)"))
                 return
             body = f.read(length)
             if op == Opcode.FOOTER:
