@@ -1,0 +1,152 @@
+"""The ``ris-twin calibrate`` command: read a pulse record, fit (s, R, c), write a preset YAML.
+
+Record formats: CSV with a header holding ``t`` (s), ``d`` (table displacement, m) and ``u``
+(platform displacement relative to the table, m), optionally ``ag`` (table acceleration, m/s^2;
+used instead of differentiating ``d``). MCAP bags need ``ris_twin.io.open_bag`` (not available in
+this tree yet: the option raises a named error until it lands).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ris_twin.errors import RisTwinError
+from ris_twin.study.calibration import CalibrationResult, FreeResponseRecord, calibrate
+from ris_twin.study.errors import CalibrationError
+
+__all__ = ["add_calibrate_arguments", "run_calibrate_cli", "read_record_csv", "write_preset", "read_record"]
+
+_REQUIRED = ("t", "d", "u")
+
+
+def read_record_csv(path: str | Path) -> FreeResponseRecord:
+    """A pulse record from CSV (columns ``t, d, u`` and optional ``ag``; others ignored).
+
+    Raises:
+        CalibrationError: missing file or column, or a non-number (names the line and column).
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise CalibrationError("record", str(p), "does not exist")
+    with p.open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(line for line in fh if line.strip() and not line.lstrip().startswith("#")))
+    if not rows:
+        raise CalibrationError("record", str(p), "is empty")
+    header = [h.strip() for h in rows[0]]
+    for c in _REQUIRED:
+        if c not in header:
+            raise CalibrationError(f"column {c!r}", header, "is required (t, d, u; optional ag)", str(p))
+    cols = [c for c in (*_REQUIRED, "ag") if c in header]
+    idx = {c: header.index(c) for c in cols}
+    data: dict[str, list[float]] = {c: [] for c in cols}
+    for n, rec in enumerate(rows[1:], start=2):
+        for c in cols:
+            try:
+                v = float(rec[idx[c]])
+            except (ValueError, IndexError):
+                v = math.nan
+            if not math.isfinite(v):
+                raise CalibrationError(f"line {n}, column {c!r}", rec[idx[c]] if idx[c] < len(rec) else None,
+                                       "must be a finite number", str(p))
+            data[c].append(v)
+    arr = {c: np.asarray(v) for c, v in data.items()}
+    return FreeResponseRecord(arr["t"] - arr["t"][0], arr["d"], arr["u"], arr.get("ag"), str(p))
+
+
+def read_record(path: str | Path) -> FreeResponseRecord:
+    """CSV, or MCAP through ``ris_twin.io.open_bag`` when available.
+
+    Raises:
+        CalibrationError: unknown suffix, or MCAP without bag support.
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".csv":
+        return read_record_csv(p)
+    if p.suffix.lower() == ".mcap":
+        from ris_twin import io as rio
+
+        if not hasattr(rio, "open_bag"):
+            raise CalibrationError("record", str(p), "MCAP input needs ris_twin.io.open_bag, which is not "
+                                   "available yet; export t,d,u columns to CSV")
+        raise CalibrationError("record", str(p), "MCAP pulse extraction is not implemented yet; use CSV")
+    raise CalibrationError("record", str(p), "suffix must be .csv (or .mcap)")
+
+
+def write_preset(res: CalibrationResult, path: str | Path, name: str, record: str) -> Path:
+    """A preset YAML of the schema of msg_config/presets/single.yaml with the fitted bowl and damping."""
+    p = res.params
+    b, d = p.bowl, p.damping
+    (s, R, c), (ss, sr, sc) = res.values, res.std
+    text = (
+        f"# Calibrated from the free response {record} by ris-twin calibrate (thesis Ch. 5.4).\n"
+        f"# fit: s = {s:.6g} +- {ss:.2g}, R = {R:.6g} +- {sr:.2g} m, c = {c:.6g} +- {sc:.2g} N s/m "
+        f"(1 sigma), residual RMS {res.residual_rms_m * 1e3:.3g} mm, R identified: {res.r_identified}\n"
+        f"name: {name}\n"
+        f"description: calibrated free-response fit (s, R, c) from {Path(record).name}\n"
+        f"n_cabinets: {p.n_cabinets}\n"
+        f"cabinet_mass: {p.cabinet_mass!r}\n"
+        f"cabinet_width: {p.cabinet_width!r}\n"
+        f"cabinet_depth: {p.cabinet_depth!r}\n"
+        f"ecc_x: {p.ecc_x!r}\n"
+        f"ecc_y: {p.ecc_y!r}\n"
+        f"plank_spacing: {p.plank_spacing!r}\n"
+        f"bearing_spacing: {p.bearing_spacing!r}\n"
+        f"bowl: {{radius: {b.radius!r}, r_star: {b.r_star!r}, slope: {b.slope!r}, r_max: {b.r_max!r}, "
+        f"lip_slope: {b.lip_slope!r}}}\n"
+        f"damping: {{model: constant, c_exterior: {d.c_exterior!r}, c_interior: {d.c_interior!r}, "
+        f"interior_factor: {d.interior_factor!r}}}\n"
+    )
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return out
+
+
+def add_calibrate_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``calibrate`` options to ``parser``."""
+    a = parser.add_argument
+    a("record", help="pulse record: CSV with t,d,u[,ag] (m, m/s^2) or MCAP")
+    a("--preset", default="single", help="platform preset the fit starts from (default single)")
+    a("--direction", default="front-to-back", help="pulse direction: front-to-back, side-to-side or degrees")
+    a("--x0", default=None, help="start values s,R,c (default: from the preset)")
+    a("--cutoff-hz", type=float, default=20.0, help="low-pass before differentiating d (default 20 Hz)")
+    a("--name", default="calibrated", help="preset name written into the YAML")
+    a("--out", required=True, help="preset YAML to write")
+    return parser
+
+
+def run_calibrate_cli(args: argparse.Namespace) -> int:
+    """Run ``ris-twin calibrate``; returns the exit status (0 ok, 2 bad input or failed fit)."""
+    from ris_twin.model import load_preset
+    from ris_twin.motion.direction import parse_direction
+
+    try:
+        base = load_preset(args.preset)
+        deg = parse_direction(args.direction, "--direction")
+        x0 = None
+        if args.x0:
+            try:
+                x0 = tuple(float(v) for v in args.x0.split(","))
+            except ValueError:
+                x0 = ()
+            if len(x0) != 3:
+                raise CalibrationError("--x0", args.x0, "must be three numbers s,R,c")
+        rec = read_record(args.record)
+        res = calibrate(rec, base, direction_deg=deg, x0=x0, cutoff_hz=args.cutoff_hz)  # type: ignore[arg-type]
+        out = write_preset(res, args.out, args.name, args.record)
+    except RisTwinError as exc:
+        print(f"ris-twin calibrate: error: {exc}", file=sys.stderr)  # noqa: T201
+        return 2
+    (s, R, c), (ss, sr, sc) = res.values, res.std
+    print(f"slope s     = {s:.6g} +- {ss:.2g}")  # noqa: T201
+    print(f"radius R    = {R:.6g} +- {sr:.2g} m" + ("" if res.r_identified else  # noqa: T201
+          "   (NOT identified: the record never settles inside the spherical region)"))
+    print(f"damping c   = {c:.6g} +- {sc:.2g} N s/m (interior x {res.params.damping.interior_factor:g})")  # noqa: T201
+    print(f"residual RMS = {res.residual_rms_m * 1e3:.4g} mm over {res.n_samples} samples, "  # noqa: T201
+          f"{res.nfev} model runs -> {out}")
+    return 0
