@@ -111,17 +111,20 @@ def rhs_into(y, agx, agy, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
 
 
 @njit
-def rk4_block(y, kcur, a0, ag, h, xi, mgb, cd, sc, states, derivs):  # type: ignore[no-untyped-def]
+def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, sc, states, derivs):  # type: ignore[no-untyped-def]
     """Advance ``y`` over the samples of ``ag`` with one classical RK4 step of ``h`` per sample.
 
-    The ground acceleration is linear between samples: the step from sample k-1 (value ``a0`` for
-    the first one) to sample k uses a_{k-1}, their mean at the midpoint, and a_k.
+    The step from sample k-1 (value ``a0`` for the first one) to sample k uses a_{k-1}, the
+    midpoint value ``agm[k]`` and a_k. For an input that is linear between the step's samples (the
+    live twin: one step per input sample) the midpoint value is their mean; for a coarser record
+    resampled onto the step grid it is the record interpolated at the midpoint.
 
     Args:
         y: (ns,) state at the previous sample, updated in place.
         kcur: (ns,) dy/dt at the previous sample (FSAL: reused as k1), updated in place.
         a0: (2,) ground acceleration at the previous sample (m/s^2), updated in place.
         ag: (k, 2) ground accelerations of the new samples (m/s^2).
+        agm: (k, 2) ground accelerations at the step midpoints (m/s^2).
         h: step (s), the sample interval.
         states: (k, ns) output, the state at each new sample.
         derivs: (k, ns) output, dy/dt at each new sample (u'', theta'' in columns 3-5).
@@ -134,8 +137,8 @@ def rk4_block(y, kcur, a0, ag, h, xi, mgb, cd, sc, states, derivs):  # type: ign
     for k in range(ag.shape[0]):
         a1x = ag[k, 0]
         a1y = ag[k, 1]
-        amx = 0.5 * (a0[0] + a1x)
-        amy = 0.5 * (a0[1] + a1y)
+        amx = agm[k, 0]
+        amy = agm[k, 1]
         for j in range(ns):
             tmp[j] = y[j] + 0.5 * h * kcur[j]
         rhs_into(tmp, amx, amy, xi, mgb, cd, sc, k2)
@@ -191,15 +194,17 @@ def rhs_ref(y: NDArray[np.float64], ag: NDArray[np.float64], xi: NDArray[np.floa
     return np.concatenate([du, [dth], acc, dr.ravel()])
 
 
-def rk4_block_ref(y: NDArray[np.float64], a0: NDArray[np.float64], ag: NDArray[np.float64], h: float,
+def rk4_block_ref(y: NDArray[np.float64], a0: NDArray[np.float64], ag: NDArray[np.float64],
+                  agm: NDArray[np.float64] | None, h: float,
                   xi: NDArray[np.float64], mgb: NDArray[np.float64], cd: NDArray[np.float64],
                   sc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """NumPy twin of :func:`rk4_block` (no in-place state): returns (states, derivs), (k, ns)."""
     y = np.array(y, dtype=np.float64)
     prev = np.array(a0, dtype=np.float64)
     states, derivs = [], []
-    for a1 in np.asarray(ag, dtype=np.float64):
-        am = 0.5 * (prev + a1)
+    ag = np.asarray(ag, dtype=np.float64)
+    for k, a1 in enumerate(ag):
+        am = 0.5 * (prev + a1) if agm is None else agm[k]
         k1 = rhs_ref(y, prev, xi, mgb, cd, sc)
         k2 = rhs_ref(y + 0.5 * h * k1, am, xi, mgb, cd, sc)
         k3 = rhs_ref(y + 0.5 * h * k2, am, xi, mgb, cd, sc)

@@ -97,8 +97,14 @@ class RealTimeStepper:
         """dy/dt at the current state and input (ns,)."""
         return self.kcur.copy()
 
-    def advance(self, ag: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def advance(self, ag: NDArray[np.float64], ag_mid: NDArray[np.float64] | None = None
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Step through the samples ``ag`` (k, 2) (m/s^2), one step of ``dt`` each.
+
+        Args:
+            ag: (k, 2) input at the new samples.
+            ag_mid: (k, 2) input at the step midpoints; default the mean of the step's end samples
+                (exact when the input is linear between samples, as for the live twin).
 
         Returns:
             (states, derivs), each (k, ns): the state and its derivative at each new sample.
@@ -112,10 +118,16 @@ class RealTimeStepper:
         if not np.all(np.isfinite(ag)):
             raise ParameterError("RealTimeStepper.advance(ag)", "NaN/inf", "samples must be finite")
         k = ag.shape[0]
+        if ag_mid is None:
+            prev = np.vstack([self.a0[None], ag[:-1]]) if k else ag
+            ag_mid = 0.5 * (prev + ag)
+        ag_mid = np.ascontiguousarray(ag_mid, dtype=np.float64)
+        if ag_mid.shape != ag.shape or not np.all(np.isfinite(ag_mid)):
+            raise ParameterError("RealTimeStepper.advance(ag_mid)", ag_mid.shape, "must be finite, shaped like ag")
         states = np.empty((k, self.y.shape[0]))
         derivs = np.empty((k, self.y.shape[0]))
         a = self.arrays
-        _kernels.rk4_block(self.y, self.kcur, self.a0, ag, self.dt, a.xi, a.mgb, a.cd, a.sc, states, derivs)
+        _kernels.rk4_block(self.y, self.kcur, self.a0, ag, ag_mid, self.dt, a.xi, a.mgb, a.cd, a.sc, states, derivs)
         self.n_steps += k
         return states, derivs
 
@@ -134,9 +146,12 @@ def simulate_realtime(params: PlatformParams, exc: Excitation, dt: float, durati
     """The real-time stepper over the whole record, on the grid 0, dt, ..., duration."""
     n, t = _grid(dt, duration)
     ag = exc.on_grid(dt, n)
+    # the record itself at the step midpoints: when dt does not divide the record's interval, the
+    # mean of the resampled end values would cut the record's corners (1 mm at 50 % of the record)
+    ag_mid = exc.at(t[:-1] + 0.5 * dt)
     start = time.perf_counter()
     stepper = RealTimeStepper(params, dt, y0=y0, ag0=(ag[0, 0], ag[0, 1]))
-    states, derivs = stepper.advance(ag[1:])
+    states, derivs = stepper.advance(ag[1:], ag_mid)
     wall = time.perf_counter() - start
     states = np.vstack([stepper._y0[None], states])
     d0 = rhs(stepper._y0, ag[0], stepper.arrays)

@@ -42,7 +42,7 @@ def test_kernel_agrees_with_numpy_twin(name):
     ag = rng.normal(size=(20, 2))
     st = RealTimeStepper(p, 1 / 512, y0=y * 0.1)
     states, derivs = st.advance(ag)
-    s_ref, d_ref = _kernels.rk4_block_ref(y * 0.1, np.zeros(2), ag, 1 / 512, *arr)
+    s_ref, d_ref = _kernels.rk4_block_ref(y * 0.1, np.zeros(2), ag, None, 1 / 512, *arr)
     assert states == pytest.approx(s_ref, rel=1e-12, abs=1e-13)
     assert derivs == pytest.approx(d_ref, rel=1e-12, abs=1e-11)
 
