@@ -78,7 +78,7 @@ def _small_bag(path: Path, n: int = 200) -> Path:
     return path
 
 
-@pytest.mark.parametrize("keep", [0.3, 0.5, 0.7])
+@pytest.mark.parametrize("keep", [0.2, 0.4, 0.55])
 def test_truncated_copy(tmp_path: Path, keep: float) -> None:
     src = _small_bag(tmp_path / "ok.mcap")
     data = src.read_bytes()
