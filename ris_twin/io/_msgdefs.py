@@ -15,6 +15,8 @@ import re
 import sys
 from pathlib import Path
 
+from rosbags.typesys import TypesysError
+
 from ris_twin.io._typestore import typestore
 from ris_twin.io.errors import BagError
 
@@ -68,7 +70,7 @@ def message_definition(msgtype: str) -> str:
     if _msg_file_text(msgtype) is None:
         try:
             return typestore().generate_msgdef(msgtype, ros_version=2)[0]
-        except KeyError:
+        except (KeyError, TypesysError):
             raise BagError("message type", msgtype, "no .msg definition installed and unknown to rosbags") from None
     seen: set[str] = set()
 
