@@ -36,6 +36,10 @@ __all__ = ["AccelerationAlarm", "DisplacementMarginAlarm", "HealthMonitor", "Imp
            "MeasuredImpactAlarm", "initial_status"]
 
 
+#: Stamps closer than this count as equal when timing the clearing (s): round-off of k * dt.
+_STAMP_TOL = 1e-9
+
+
 def _fmt(x: float) -> str:
     return f"{x:.4g}"
 
@@ -100,7 +104,7 @@ class Latch:
             last_not = np.maximum.accumulate(np.where(below, -1, idx))
             carried = self._below_since if self._below_since is not None else float(seg_t[0])
             start_t = np.where(last_not < 0, carried, seg_t[np.minimum(last_not + 1, seg_v.shape[0] - 1)])
-            cleared = below & (seg_t - start_t >= self.clear_after_s)
+            cleared = below & (seg_t - start_t >= self.clear_after_s - _STAMP_TOL)
             clear = int(np.argmax(cleared)) if cleared.any() else -1
             if rise < 0 and clear < 0:
                 self._below_since = float(start_t[-1]) if below[-1] else None
@@ -285,7 +289,7 @@ class HealthMonitor:
     def _clear(self, t: NDArray[np.float64], before: float) -> list[AlarmEvent]:
         if self.status.level == OK or t.shape[0] == 0:
             return []
-        ok = (t >= self._last_bad + self.clear_after_s) & (t > self._last_bad) & (t < before)
+        ok = (t >= self._last_bad + self.clear_after_s - _STAMP_TOL) & (t > self._last_bad) & (t < before)
         if not ok.any():
             return []
         j = int(np.argmax(ok))

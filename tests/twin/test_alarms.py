@@ -1,0 +1,147 @@
+"""Alarm rules (thesis 5.5.2): impact, displacement margin, acceleration levels, latching, measured spikes."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ris_twin.model import response
+from ris_twin.twin import AlarmConfig, InputBlock
+from ris_twin.twin.alarms import AccelerationAlarm, Latch
+
+from tests.twin.conftest import engine
+
+G = 9.81
+
+
+def _run(test, size: int = 256, **cfg):  # type: ignore[no-untyped-def]
+    eng = engine(test.twin_config(**cfg))
+    return eng, [eng.process(b) for b in test.blocks(size)]
+
+
+def _events(outs, kind=None):  # type: ignore[no-untyped-def]
+    return [e for o in outs for e in o.events if kind is None or e.kind == kind]
+
+
+@pytest.mark.parametrize("size", [1000, 37])
+def test_impact_raised_at_first_sample_past_the_lip(impact_test, size: int) -> None:  # type: ignore[no-untyped-def]
+    tr = impact_test.truth
+    res = response(impact_test.params, impact_test.t, tr.states, tr.acc, tr.ag)
+    assert res.impact
+    _, outs = _run(impact_test, size)
+    impact = _events(outs, "impact_predicted")
+    assert impact[0].level == 2
+    assert impact[0].stamp == res.impact_time_s
+    assert impact[0].values["bearing"] == str(res.impact_bearing)
+    assert impact[0].values["cabinet"] == str(res.impact_cabinet)
+    assert float(impact[0].values["r_m"]) > impact_test.params.bowl.r_max
+    # the event is in the output block that holds that sample
+    holder = next(o for o in outs if impact[0] in o.events)
+    assert res.impact_time_s in holder.t
+    margin = _events(outs, "displacement_margin")
+    assert margin[0].level == 1 and margin[0].stamp < impact[0].stamp
+    assert float(margin[0].values["d_m"]) > 0.8 * 0.18
+    assert outs[-1].status["impact_predicted"].level in (0, 2)
+
+
+def test_moderate_run_raises_nothing(moderate_test) -> None:  # type: ignore[no-untyped-def]
+    tr = moderate_test.truth
+    res = response(moderate_test.params, moderate_test.t, tr.states, tr.acc, tr.ag)
+    assert res.a_max_g < 0.25 and not res.impact  # noqa: PLR2004
+    _, outs = _run(moderate_test)
+    assert _events(outs) == []
+    assert all(e.level == 0 for e in outs[-1].status.values())
+
+
+def test_acceleration_levels_and_messages() -> None:
+    alarm = AccelerationAlarm(G, AlarmConfig(clear_after_s=0.1))
+    t = np.arange(12) * 0.1
+    a_g = np.array([0.1, 0.26, 0.27, 0.31, 0.34, 0.35, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1])
+    a = np.column_stack([a_g * G, 0.5 * a_g * G])  # cabinet 1 is the worst
+    ev = alarm.update(t, a)
+    assert [(e.level, e.values.get("threshold")) for e in ev] == [
+        (1, "operational"), (2, "allowable"), (2, "impact_load"), (0, "none")]
+    assert [e.stamp for e in ev] == [t[1], t[3], t[4], t[7]]
+    assert "impact load" in ev[2].message and "0.33" in ev[2].message
+    assert ev[0].values["cabinet"] == "1" and ev[0].values["a_g"] == "0.26"
+    assert alarm.status == ev[-1]
+
+
+def test_acceleration_alarm_on_the_impact_run(impact_test) -> None:  # type: ignore[no-untyped-def]
+    _, outs = _run(impact_test)
+    acc = _events(outs, "acceleration")
+    assert acc[0].level == 1 and acc[0].values["threshold"] == "operational"
+    # the lip spike can jump a stage within one sample: the highest stage reached is named
+    assert "impact_load" in {e.values["threshold"] for e in acc}
+    assert all(e.level == 2 for e in acc if e.values["threshold"] in ("allowable", "impact_load"))
+
+
+def test_latch_hysteresis_and_clear_timing() -> None:
+    # threshold 1.0, hysteresis 5 %: clears below 0.95 after 0.5 s
+    latch = Latch([1.0], 0.05, 0.5)
+    t = np.arange(0, 3, 0.1)
+    v = np.full(t.shape, 0.5)
+    v[5] = 1.2          # raise at 0.5 s
+    v[6:10] = 0.97      # below threshold, above the hysteresis band: stays latched
+    v[10:13] = 0.9      # below the band for 0.2 s only
+    v[13] = 0.96        # back into the band: the clearing run restarts
+    # from 1.4 s below again: clears at 1.4 + 0.5 = 1.9 s
+    tr = latch.update(t, v)
+    assert tr == [(5, 1), (19, 0)]
+
+
+@pytest.mark.parametrize("size", [1, 3, 7, 30])
+def test_latch_is_block_size_independent(size: int) -> None:
+    rng = np.random.default_rng(1)
+    t = np.arange(300) * 0.01
+    v = 0.8 + 0.6 * np.sin(t * 6.0) + rng.normal(0, 0.05, 300)
+    whole = Latch([0.5, 1.0], 0.05, 0.1).update(t, v)
+    latch = Latch([0.5, 1.0], 0.05, 0.1)
+    parts = []
+    for i in range(0, 300, size):
+        parts += [(j + i, s) for j, s in latch.update(t[i:i + size], v[i:i + size])]
+    assert parts == whole and len(whole) > 6  # noqa: PLR2004
+
+
+def test_clear_after_zero_clears_at_the_first_sample_below() -> None:
+    latch = Latch([1.0], 0.0, 0.0)
+    assert latch.update(np.arange(4.0), np.array([2.0, 0.99, 2.0, 1.0])) == [(0, 1), (1, 0), (2, 1)]
+
+
+def test_measured_impact_from_platform_accelerometers(moderate_test) -> None:  # type: ignore[no-untyped-def]
+    pa = np.array(moderate_test.platform_accel)
+    k = 2000
+    pa[k] = [0.8 * G, 0.0, 0.8 * G, 0.0]  # a spike: average 0.8 g > 0.6 g
+    eng = engine(moderate_test.twin_config())
+    outs = []
+    for i in range(0, len(moderate_test), 500):
+        s = slice(i, i + 500)
+        outs.append(eng.process(InputBlock(moderate_test.t[s], moderate_test.d[s], moderate_test.a[s],
+                                           moderate_test.string_pots[s], pa[s])))
+    ev = _events(outs, "measured_impact")
+    assert ev[0].level == 2 and ev[0].stamp == moderate_test.t[k]
+    assert ev[0].values["a_g"] == "0.8"
+    assert ev[1].level == 0 and ev[1].stamp == pytest.approx(moderate_test.t[k + 1] + 0.5, abs=1e-9)
+    assert outs[-1].residual is not None and np.nanmax(np.abs(outs[-1].residual[:, 3])) < 1e-9  # noqa: PLR2004
+
+
+def test_measured_impact_needs_streams(moderate_test) -> None:  # type: ignore[no-untyped-def]
+    eng = engine(moderate_test.twin_config())
+    out = eng.process(InputBlock(moderate_test.t[:100], moderate_test.d[:100], moderate_test.a[:100]))
+    assert out.measured is None and out.residual is None
+    assert out.status["measured_impact"].level == 0
+
+
+def test_alarm_config_is_validated() -> None:
+    from ris_twin.twin import TwinError
+
+    with pytest.raises(TwinError, match=r"AlarmConfig.hysteresis = 1.5: must be"):
+        AlarmConfig(hysteresis=1.5)
+    with pytest.raises(TwinError, match=r"AlarmConfig.accel_levels_g = \(0.3, 0.25, 0.33\): must be three"):
+        AlarmConfig(accel_levels_g=(0.3, 0.25, 0.33))
+    with pytest.raises(TwinError, match=r"AlarmConfig.gap_factor = 1.0: must be"):
+        AlarmConfig(gap_factor=1.0)
+    with pytest.raises(TwinError, match=r"AlarmConfig.capacity_m = -1: must be"):
+        AlarmConfig(capacity_m=-1)
+    assert dataclasses.replace(AlarmConfig(), margin_fraction=0.9).margin_fraction == 0.9  # noqa: PLR2004
