@@ -175,7 +175,7 @@ def calibrate(record: FreeResponseRecord, base: PlatformParams | None = None, *,
         x0 = (base.bowl.slope, base.bowl.radius, float(damping_coefficients(base)[0]) or 100.0)
     x0a = np.asarray(x0, dtype=np.float64)
     if not (np.all(x0a > _LO) and np.all(x0a < _HI)):
-        raise CalibrationError("x0", tuple(x0), f"must lie inside the bounds {_LO.tolist()} .. {_HI.tolist()}")
+        raise CalibrationError("--x0", tuple(x0), f"must lie inside the bounds {_LO.tolist()} .. {_HI.tolist()}")
     ref = np.where(x0a > 0, x0a, 1.0)
 
     def model_u(x: NDArray[np.float64]) -> NDArray[np.float64]:

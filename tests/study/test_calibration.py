@@ -1,0 +1,82 @@
+"""Calibration: recovery of (s, R, c) from a synthetic noisy pulse test, CLI, bad inputs."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from ris_twin.model import Excitation, PlatformParams, load_preset, simulate
+from ris_twin.motion.direction import components
+from ris_twin.motion.pulse import pulse
+from ris_twin.study import CalibrationError, FreeResponseRecord, add_calibrate_arguments, calibrate, run_calibrate_cli
+from ris_twin.study.calibration import calibrated_params
+
+TRUE = (0.09, 0.15, 200.0)
+NOISE_M = 2e-4  # 0.2 mm on the LVDT and the string pots
+
+
+@pytest.fixture(scope="module")
+def pulse_record(tmp_path_factory: pytest.TempPathFactory) -> tuple[FreeResponseRecord, Path]:
+    """A 10 cm / 75 cm/s pulse, 20 s at 2 ms, known (s, R, c), 0.2 mm white noise on d and u.
+
+    10 cm (not the thesis' 15 cm) so that the decay settles inside the spherical region (|u| < 2 r*
+    = 2.7 cm) for the last ~8 s: that part of the record is what identifies R.
+    """
+    dt = 0.002
+    m = pulse(disp=0.10, vel=0.75, dt=dt, duration=20.0, start=0.5)
+    truth = calibrated_params(PlatformParams(n_cabinets=1), *TRUE)
+    tr = simulate(truth, Excitation(dt, components(m.ag, 0.0)), dt=dt, duration=m.duration)
+    rng = np.random.default_rng(7)
+    d = m.displacement() + rng.normal(0.0, NOISE_M, m.n)
+    u = tr.states[:, 1] + rng.normal(0.0, NOISE_M, m.n)
+    path = tmp_path_factory.mktemp("pulse") / "pulse.csv"
+    np.savetxt(path, np.column_stack([m.t, d, u]), delimiter=",", header="t,d,u", comments="", fmt="%.9g")
+    return FreeResponseRecord(m.t, d, u, source="synthetic"), path
+
+
+def test_recovers_parameters_within_2_percent(pulse_record: tuple[FreeResponseRecord, Path]) -> None:
+    rec, _ = pulse_record
+    res = calibrate(rec, PlatformParams(n_cabinets=1))  # starts from the thesis' 0.095, 0.127, 139.5
+    for got, want, sd in zip(res.values, TRUE, res.std):
+        assert abs(got - want) / want < 0.02
+        assert np.isfinite(sd) and sd < 0.02 * want
+    assert res.r_identified
+    assert res.residual_rms_m == pytest.approx(NOISE_M, rel=0.3)  # the fit is down to the noise
+    assert res.params.bowl.r_star == pytest.approx(0.09 * 0.15 / np.sqrt(1 + 0.09**2), rel=0.02)
+
+
+def test_cli_writes_loadable_preset(pulse_record: tuple[FreeResponseRecord, Path], tmp_path: Path,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    _, path = pulse_record
+    parser = add_calibrate_arguments(argparse.ArgumentParser(prog="ris-twin calibrate"))
+    out = tmp_path / "fit.yaml"
+    assert run_calibrate_cli(parser.parse_args([str(path), "--out", str(out), "--name", "fit"])) == 0
+    text = capsys.readouterr().out
+    assert "slope s" in text and "residual RMS" in text
+    p = load_preset(str(out))
+    assert p.bowl.slope == pytest.approx(TRUE[0], rel=0.02)
+    assert p.bowl.radius == pytest.approx(TRUE[1], rel=0.02)
+    assert p.damping.model == "constant" and p.damping.c_exterior == pytest.approx(TRUE[2], rel=0.02)
+    ref = yaml.safe_load(Path(load_preset("single").source or "").read_text())
+    assert set(yaml.safe_load(out.read_text())) == set(ref)  # same schema as single.yaml
+
+
+def test_bad_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    parser = add_calibrate_arguments(argparse.ArgumentParser(prog="ris-twin calibrate"))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,d\n0,0\n")
+    assert run_calibrate_cli(parser.parse_args([str(bad), "--out", str(tmp_path / "o.yaml")])) == 2
+    assert "column 'u'" in capsys.readouterr().err
+    bad.write_text("t,d,u\n" + "".join(f"{k * 0.01},0,{'x' if k == 5 else 0}\n" for k in range(200)))
+    assert run_calibrate_cli(parser.parse_args([str(bad), "--out", str(tmp_path / "o.yaml")])) == 2
+    assert "line 7, column 'u'" in capsys.readouterr().err
+    assert run_calibrate_cli(parser.parse_args([str(tmp_path / "r.mcap"), "--out", "o.yaml"])) == 2
+    assert "MCAP" in capsys.readouterr().err
+    with pytest.raises(CalibrationError, match="t = .*uniform"):
+        FreeResponseRecord(np.r_[np.arange(150) * 0.01, 5.0], np.zeros(151), np.zeros(151))
+    with pytest.raises(CalibrationError, match="--x0"):
+        rec = FreeResponseRecord(np.arange(200) * 0.01, np.zeros(200), np.zeros(200))
+        calibrate(rec, x0=(2.0, 0.1, 100.0))

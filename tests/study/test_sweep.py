@@ -1,0 +1,110 @@
+"""Sweeps through the CLI hooks: contract columns, resume, Dask = local, bad inputs."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import ris_twin.study.runner as runner
+from ris_twin.study import RESULT_COLUMNS, StudyError, load_motions, run_sweep_cli
+from ris_twin.study.store import PARTIAL_NAME
+
+CONTRACT = ["motion", "scale", "n_cabinets", "ecc_m", "direction_deg", "a_max_g", "d_max_m", "theta_max_rad",
+            "impact", "impact_time_s"]
+
+
+def _args(parser: argparse.ArgumentParser, out: Path, *extra: str) -> argparse.Namespace:
+    return parser.parse_args(["--out", str(out), *extra])
+
+
+@pytest.fixture()
+def counter(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Counts the trials actually simulated."""
+    calls = [0]
+    real = runner.run_chunk
+
+    def counting(base, trials, ag, dt):  # type: ignore[no-untyped-def]
+        calls[0] += len(trials)
+        return real(base, trials, ag, dt)
+
+    monkeypatch.setattr(runner, "run_chunk", counting)
+    return calls
+
+
+def test_small_sweep_contract(sweep_parser: argparse.ArgumentParser, short_records: Path, tmp_path: Path,
+                              capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sw"
+    args = _args(sweep_parser, out, "--motion", f"file:{short_records / 'rec_a.csv'}", "--scales", "40,120",
+                 "--cabinets", "2", "--ecc", "0.24", "--directions", "side-to-side", "--workers", "2")
+    assert run_sweep_cli(args) == 0
+    assert "2 trials (2 run, 0 resumed)" in capsys.readouterr().out
+    df = pd.read_csv(out / "results.csv")
+    assert list(df.columns) == RESULT_COLUMNS and set(CONTRACT) <= set(df.columns)
+    assert len(df) == 2 and df["scale"].tolist() == [40.0, 120.0]
+    assert (df["n_cabinets"] == 2).all() and (df["ecc_m"] == 0.24).all() and (df["direction_deg"] == 90.0).all()
+    assert df["d_max_m"].iloc[1] > df["d_max_m"].iloc[0] > 0
+    assert df["theta_max_rad"].iloc[0] > 0  # eccentric, side-to-side: rotation
+    pq = pd.read_parquet(out / "results.parquet")
+    assert pq["a_max_g"].tolist() == df["a_max_g"].tolist()
+    assert (out / "performance_curves.csv").is_file()
+    assert sorted(p.name for p in out.glob("*.png")) == ["curves_rec_a_side-to-side.png",
+                                                         "peaks_rec_a_side-to-side_e24cm.png"]
+
+
+def test_resume_skips_finished(sweep_parser: argparse.ArgumentParser, short_records: Path, tmp_path: Path,
+                               counter: list[int]) -> None:
+    out = tmp_path / "sw"
+    base = ["--motion", f"dir:{short_records}", "--cabinets", "1", "--ecc", "0", "--directions", "0"]
+    assert run_sweep_cli(_args(sweep_parser, out, *base, "--scales", "30,60")) == 0
+    assert counter[0] == 4  # 2 records x 2 scales
+    first = pd.read_csv(out / "results.csv")
+    assert sorted(first["motion"].unique()) == ["rec_a", "rec_b"]
+    assert run_sweep_cli(_args(sweep_parser, out, *base, "--scales", "30,60")) == 0
+    assert counter[0] == 4  # nothing rerun
+    # an interrupted run: drop the last finished row and tear the line before it
+    lines = (out / PARTIAL_NAME).read_text().splitlines()
+    (out / PARTIAL_NAME).write_text("\n".join(lines[:-2] + [lines[-2][:25]]))
+    assert run_sweep_cli(_args(sweep_parser, out, *base, "--scales", "30,60,90")) == 0
+    assert counter[0] == 4 + 2 + 2  # two lost rows + the two new 90 % trials
+    again = pd.read_csv(out / "results.csv")
+    assert len(again) == 6
+    merged = again.merge(first, on="trial_id", suffixes=("", "_1"))
+    assert len(merged) == 4 and (merged["d_max_m"] == merged["d_max_m_1"]).all()
+
+
+def test_dask_local_identical_to_local(sweep_parser: argparse.ArgumentParser, short_records: Path,
+                                       tmp_path: Path) -> None:
+    common = ["--motion", f"file:{short_records / 'rec_a.csv'}", "--scales", "50,100", "--cabinets", "1,4",
+              "--ecc", "0.12", "--directions", "side-to-side"]
+    assert run_sweep_cli(_args(sweep_parser, tmp_path / "loc", *common)) == 0
+    assert run_sweep_cli(_args(sweep_parser, tmp_path / "dsk", *common, "--scheduler", "dask-local:2")) == 0
+    a = pd.read_parquet(tmp_path / "loc" / "results.parquet")
+    b = pd.read_parquet(tmp_path / "dsk" / "results.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+@pytest.mark.parametrize(("extra", "option"), [
+    (["--scales", "0-100"], "--scales"),
+    (["--directions", "up-down"], "--directions"),
+    (["--cabinets", "1,x"], "--cabinets"),
+    (["--scheduler", "mpi"], "--scheduler"),
+    (["--motion", "nosuch"], "--motion"),
+    (["--workers", "0"], "--workers"),
+])
+def test_bad_options_name_the_option(sweep_parser: argparse.ArgumentParser, tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str], extra: list[str], option: str) -> None:
+    assert run_sweep_cli(_args(sweep_parser, tmp_path / "x", *extra)) == 2
+    assert option in capsys.readouterr().err
+
+
+def test_empty_dir_motion(tmp_path: Path, sweep_parser: argparse.ArgumentParser,
+                          capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(StudyError, match=r"--motion.*no \*\.AT2 or \*\.csv"):
+        load_motions(f"dir:{tmp_path / 'empty'}")
+    assert run_sweep_cli(_args(sweep_parser, tmp_path / "x", "--motion", f"dir:{tmp_path / 'empty'}")) == 2
+    assert "--motion" in capsys.readouterr().err
+    with pytest.raises(StudyError, match="--motion.*cannot load"):
+        load_motions(f"file:{tmp_path / 'missing.csv'}")
