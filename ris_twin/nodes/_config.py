@@ -1,0 +1,185 @@
+"""Node parameter tables and the frozen configs they turn into (table_source, twin).
+
+The parameter files ``msg_config/params/table_source.yaml`` and ``twin.yaml`` set these; each row
+here carries the description and range that ``ros2 param describe`` shows.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from ris_twin.model import PlatformParams, load_preset
+from ris_twin.motion import parse_direction
+from ris_twin.nodes._params import NodeConfigError, ParamSpec
+
+__all__ = ["SOURCE_PARAMS", "TWIN_PARAMS", "SourceConfig", "TwinNodeConfig", "platform_from"]
+
+_PLATFORM = (
+    ParamSpec("preset", "single", "platform preset name (msg_config/presets) or path to a preset YAML",
+              read_only=True),
+    ParamSpec("cabinets", 0, "number of ganged cabinets N; 0 = the preset's", 0, 16, read_only=True),
+    ParamSpec("ecc_x", math.nan, "mass eccentricity e_x (m); NaN = the preset's", read_only=True),
+    ParamSpec("ecc_y", math.nan, "mass eccentricity e_y (m); NaN = the preset's", read_only=True),
+    ParamSpec("direction", "side-to-side", "loading direction: front-to-back, side-to-side or degrees",
+              read_only=True),
+    ParamSpec("sample_rate_hz", 4096.0, "input sample rate (Hz) = 1 / integration step", 20.0, 100000.0,
+              read_only=True),
+)
+
+SOURCE_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("bag", "", "MCAP bag to replay; empty = simulate the motion below", read_only=True),
+    ParamSpec("rate", 1.0, "replay/simulation speed: 1 = real time, 2 = twice as fast, 0 = as fast as "
+              "the subscribers keep up", 0.0, 1000.0),
+    ParamSpec("loop", False, "replay: start again at the end (no end marker then)", read_only=True),
+    ParamSpec("start_offset_s", 0.0, "replay: skip this much bag time from the start (s)", 0.0, 1e6,
+              read_only=True),
+    ParamSpec("topics", [], "replay: contract keys or names to publish; empty = all input topics present",
+              read_only=True),
+    ParamSpec("publish_clock", False, "publish /clock from the sample time (bag time on replay)",
+              read_only=True),
+    ParamSpec("paused", False, "pause/resume publishing at runtime"),
+    ParamSpec("motion", "pulse", "simulate: pulse, pulse:disp=..,vel=.., verteq2 or file:PATH", read_only=True),
+    ParamSpec("scale_percent", 100.0, "simulate: motion scale (%)", 0.0, 1000.0, read_only=True),
+    ParamSpec("duration_s", 0.0, "simulate: duration (s); 0 = the motion's", 0.0, 1e5, read_only=True),
+    ParamSpec("lvdt_noise_m", 0.0, "simulate: LVDT noise std (m)", 0.0, 1.0, read_only=True),
+    ParamSpec("string_pot_noise_m", 0.0, "simulate: string-pot noise std (m)", 0.0, 1.0, read_only=True),
+    ParamSpec("accel_noise", 0.0, "simulate: accelerometer noise std (m/s^2)", 0.0, 100.0, read_only=True),
+    ParamSpec("noise_seed", 0, "simulate: noise seed", 0, 2**31 - 1, read_only=True),
+    ParamSpec("block_ms", 15.625, "samples per published block, as a duration (ms); 15.625 ms = 64 samples "
+              "at 4096 Hz", 0.01, 10000.0, read_only=True),
+    ParamSpec("wait_for_subscribers", 1, "wait for this many subscribers of the table motion before the "
+              "first sample", 0, 100, read_only=True),
+    ParamSpec("wait_timeout_s", 30.0, "give up waiting for subscribers after this long (s); 0 = forever",
+              0.0, 1e6, read_only=True),
+    ParamSpec("max_blocks_ahead", 16, "rate 0: at most this many blocks ahead of the twin's output", 1, 150,
+              read_only=True),
+    *_PLATFORM,
+)
+
+TWIN_PARAMS: tuple[ParamSpec, ...] = (
+    *_PLATFORM,
+    ParamSpec("from_test_info", True, "take platform and direction from /ris/test_info when it arrives "
+              "before the first sample", read_only=True),
+    ParamSpec("output_rate_hz", 50.0, "rate of state/pose/balls/cabinet/residual/alarm topics (Hz)", 1.0, 1000.0),
+    ParamSpec("dead_input_s", 1.0, "no input for this long (s, wall time) raises the health alarm", 0.05, 3600.0),
+    ParamSpec("margin_fraction", 0.8, "displacement-margin warning at this fraction of the capacity", 0.01, 1.0),
+    ParamSpec("capacity_m", 0.18, "displacement capacity d_max (m), 2 r_max", 0.001, 10.0),
+    ParamSpec("accel_levels_g", [0.25, 0.30, 0.33], "cabinet acceleration levels (g): operational, "
+              "allowable, impact"),
+    ParamSpec("hysteresis", 0.05, "relative hysteresis for clearing an alarm", 0.0, 0.99),
+    ParamSpec("clear_after_s", 0.5, "an alarm clears after staying below for this long (s)", 0.0, 3600.0),
+    ParamSpec("measured_spike_g", 0.6, "measured platform acceleration spike = impact (g)", 0.01, 1000.0),
+)
+
+
+def _value(values: dict[str, Any], name: str) -> Any:
+    return values[name]
+
+
+def platform_from(preset: str, cabinets: int, ecc_x: float, ecc_y: float) -> PlatformParams:
+    """The preset with the non-default overrides applied (validated by PlatformParams)."""
+    params = load_preset(preset)
+    changes: dict[str, Any] = {}
+    if cabinets:
+        changes["n_cabinets"] = int(cabinets)
+    if not math.isnan(ecc_x):
+        changes["ecc_x"] = float(ecc_x)
+    if not math.isnan(ecc_y):
+        changes["ecc_y"] = float(ecc_y)
+    return params.replace(**changes) if changes else params
+
+
+@dataclass(frozen=True, slots=True)
+class _Common:
+    preset: str
+    cabinets: int
+    ecc_x: float
+    ecc_y: float
+    direction: str
+    sample_rate_hz: float
+
+    @property
+    def direction_deg(self) -> float:
+        """The loading direction in degrees."""
+        return parse_direction(self.direction, "direction")
+
+    @property
+    def platform(self) -> PlatformParams:
+        """The platform model."""
+        return platform_from(self.preset, self.cabinets, self.ecc_x, self.ecc_y)
+
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> Any:
+        """Build from parameter values by name (extra names ignored), validated."""
+        kw = {f.name: values[f.name] for f in fields(cls)}
+        for name in ("topics", "accel_levels_g"):
+            if name in kw:
+                kw[name] = tuple(kw[name])
+        return cls(**kw)
+
+    def _check_common(self) -> None:
+        self.direction_deg  # noqa: B018  (raises MotionError naming 'direction')
+        self.platform  # noqa: B018
+
+
+@dataclass(frozen=True, slots=True)
+class SourceConfig(_Common):
+    """table_source parameters (see SOURCE_PARAMS for meaning and range)."""
+
+    bag: str
+    rate: float
+    loop: bool
+    start_offset_s: float
+    topics: tuple[str, ...]
+    publish_clock: bool
+    paused: bool
+    motion: str
+    scale_percent: float
+    duration_s: float
+    lvdt_noise_m: float
+    string_pot_noise_m: float
+    accel_noise: float
+    noise_seed: int
+    block_ms: float
+    wait_for_subscribers: int
+    wait_timeout_s: float
+    max_blocks_ahead: int
+
+    def __post_init__(self) -> None:
+        if not self.bag:
+            self._check_common()
+        if not self.bag and not self.motion.strip():
+            raise NodeConfigError("motion", self.motion, "must name a motion when no bag is given")
+
+    @property
+    def block_size(self) -> int:
+        """Samples per block (>= 1)."""
+        return max(1, round(self.block_ms * 1e-3 * self.sample_rate_hz))
+
+
+@dataclass(frozen=True, slots=True)
+class TwinNodeConfig(_Common):
+    """twin parameters (see TWIN_PARAMS for meaning and range)."""
+
+    from_test_info: bool
+    output_rate_hz: float
+    dead_input_s: float
+    margin_fraction: float
+    capacity_m: float
+    accel_levels_g: tuple[float, ...]
+    hysteresis: float
+    clear_after_s: float
+    measured_spike_g: float
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        self.alarm_config()
+
+    def alarm_config(self) -> Any:
+        """The engine's AlarmConfig (validated there)."""
+        from ris_twin.twin import AlarmConfig
+
+        return AlarmConfig(margin_fraction=self.margin_fraction, capacity_m=self.capacity_m,
+                           accel_levels_g=tuple(self.accel_levels_g), hysteresis=self.hysteresis,
+                           clear_after_s=self.clear_after_s, measured_spike_g=self.measured_spike_g)

@@ -1,0 +1,57 @@
+"""The /ris/test_info JSON: what was tested (platform, motion, direction, rate), and the run status.
+
+Written by the table source (simulation) or taken from the replayed bag; read by the twin so that a
+replay is twinned with the platform it was recorded with.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+from typing import Any
+
+from ris_twin.errors import RisTwinError
+from ris_twin.model import PlatformParams
+from ris_twin.model.params import params_from_dict
+
+__all__ = ["KIND", "info_json", "parse_info", "platform_dict", "with_status"]
+
+KIND = "ris_twin/test_info"
+
+
+def platform_dict(params: PlatformParams) -> dict[str, Any]:
+    """PlatformParams as plain data (no ``source`` fields), readable by ``params_from_dict``."""
+    def strip(d: dict[str, Any]) -> dict[str, Any]:
+        return {k: strip(v) if isinstance(v, dict) else v for k, v in d.items() if k != "source"}
+
+    return strip(dataclasses.asdict(params))
+
+
+def info_json(params: PlatformParams, *, direction_deg: float, sample_rate_hz: float, motion: str,
+              scale_percent: float, status: str, source: str, extra: dict[str, Any] | None = None) -> str:
+    """The test_info text."""
+    doc = {"kind": KIND, "version": 1, "status": status, "source": source, "platform": platform_dict(params),
+           "direction_deg": direction_deg, "sample_rate_hz": sample_rate_hz, "motion": motion,
+           "scale_percent": scale_percent, **(extra or {})}
+    return json.dumps(doc, sort_keys=True)
+
+
+def with_status(text: str, status: str) -> str:
+    """The same test_info with ``status`` set (unparseable text is returned unchanged)."""
+    try:
+        doc = json.loads(text)
+    except ValueError:
+        return text
+    if not isinstance(doc, dict):
+        return text
+    doc["status"] = status
+    return json.dumps(doc, sort_keys=True)
+
+
+def parse_info(text: str) -> tuple[PlatformParams, float, float] | None:
+    """(platform, direction_deg, sample_rate_hz) from a test_info text, or None if it has none."""
+    try:
+        doc = json.loads(text)
+        return (params_from_dict(doc["platform"], source="/ris/test_info"), float(doc["direction_deg"]),
+                float(doc["sample_rate_hz"]))
+    except (ValueError, KeyError, TypeError, RisTwinError):
+        return None

@@ -1,0 +1,150 @@
+"""The table source node: publishes the input sample blocks of a simulated test or a replayed bag."""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, String
+
+from ris_twin.errors import RisTwinError
+from ris_twin.io import fill_float64_multiarray, load_contract
+from ris_twin.nodes._config import SOURCE_PARAMS, SourceConfig
+from ris_twin.nodes._feed import Step, bag_feed, sim_feed
+from ris_twin.nodes._params import declare, on_set
+from ris_twin.nodes._qos import qos_profile, stamp_from_seconds
+
+
+class TableSource(Node):
+    """Paces the feed's steps by their sample time (x ``rate``) or by the subscribers (``rate`` 0)."""
+
+    def __init__(self) -> None:
+        super().__init__("table_source")
+        self.contract = load_contract()
+        self.cfg = SourceConfig.from_values(declare(self, SOURCE_PARAMS))
+        self.add_on_set_parameters_callback(on_set(self, SourceConfig.from_values, self._apply))
+        self.done, self.exit_code = Future(), 0
+        self.feed = bag_feed(self.cfg, self.contract) if self.cfg.bag else sim_feed(self.cfg)
+        c = self.contract
+        self.pubs = {k: self.create_publisher(Float64MultiArray, c.topic(k).name, qos_profile(c.topic(k)))
+                     for k in self.feed.keys}
+        self.info_pub = self.create_publisher(String, c.topic("test_info").name, qos_profile(c.topic("test_info")))
+        if self.feed.info is not None:
+            self.info_pub.publish(String(data=self.feed.info))
+        self.clock_pub = (self.create_publisher(Clock, c.topic("clock").name, qos_profile(c.topic("clock")))
+                          if self.cfg.publish_clock else None)
+        tw = c.topic("twin_block")
+        self.create_subscription(Float64MultiArray, tw.name, self._on_twin, qos_profile(tw))
+        self._twin_t, self._sent_t, self._clock_wall = -math.inf, -math.inf, 0.0
+        self._steps, self._pass = self.feed.steps(), 0  # type: ignore[operator]
+        self._next: Step | None = next(self._steps, None)
+        self._anchor: tuple[float, float] | None = None
+        self._started, self._wait_start, self.n_steps = False, time.monotonic(), 0
+        self.create_timer(0.001 if self.cfg.rate == 0 else 0.002, self._tick)
+        src = self.cfg.bag or f"{self.cfg.motion} at {self.cfg.scale_percent:g} %, {self.cfg.direction}"
+        self.get_logger().info(f"table source: {src}; streams {list(self.feed.keys)}, "
+                               f"{self.feed.duration:.3f} s, rate {self.cfg.rate or 'max'}")
+
+    def _apply(self, cfg: SourceConfig) -> None:
+        if (cfg.paused, cfg.rate) != (self.cfg.paused, self.cfg.rate):
+            self._anchor = None
+            self.get_logger().info("paused" if cfg.paused else f"running at rate {cfg.rate or 'max'}")
+        self.cfg = cfg
+
+    def _on_twin(self, msg: Float64MultiArray) -> None:
+        k, c = (msg.layout.dim[0].size, msg.layout.dim[1].size) if len(msg.layout.dim) == 2 else (0, 0)  # noqa: PLR2004
+        if k and len(msg.data) >= k * c:
+            self._twin_t = msg.data[(k - 1) * c]
+
+    def _ready(self) -> bool:
+        need = self.cfg.wait_for_subscribers
+        have = self.pubs["table_motion"].get_subscription_count()
+        waited = time.monotonic() - self._wait_start
+        if have >= need or (self.cfg.wait_timeout_s and waited > self.cfg.wait_timeout_s):
+            if have < need:
+                self.get_logger().warning(f"starting with {have} of {need} subscribers after {waited:.1f} s")
+            self._started, self._twin_t = True, self._next.t if self._next else 0.0
+        return self._started
+
+    def _tick(self) -> None:
+        if self.done.done() or self.cfg.paused or not (self._started or self._ready()):
+            return
+        if self.cfg.rate == 0:
+            twin = self.count_publishers(self.contract.topic("twin_block").name) > 0
+            for _ in range(8):
+                if self._next is None or (twin and self._sent_t - self._twin_t
+                                          > self.cfg.max_blocks_ahead * self.feed.block_dt):
+                    break
+                self._publish_step(acked=not twin)
+        else:
+            now = time.monotonic()
+            if self._anchor is None and self._next is not None:
+                self._anchor = (now, self._next.t)
+            while self._next is not None and self._anchor is not None and \
+                    self._next.t <= self._anchor[1] + (now - self._anchor[0]) * self.cfg.rate:
+                self._publish_step(acked=False)
+        if self._next is None:
+            self._finish()
+
+    def _publish_step(self, *, acked: bool) -> None:
+        step = self._next
+        assert step is not None  # noqa: S101
+        for key, (cols, data) in step.blocks.items():
+            self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data))
+            self._sent_t = max(self._sent_t, float(data[-1, 0]))
+        if acked:
+            self.pubs["table_motion"].wait_for_all_acked(Duration(seconds=1.0))
+        self.n_steps += 1
+        if self.clock_pub is not None and time.monotonic() - self._clock_wall >= 0.01:  # noqa: PLR2004
+            self._clock_wall = time.monotonic()
+            self.clock_pub.publish(Clock(clock=stamp_from_seconds(self._sent_t)))
+        self._next = next(self._steps, None)
+        if self._next is None and self.cfg.loop:
+            self._pass += 1
+            shift = self._pass * self.feed.duration
+            self._steps = (Step(s.t + shift, {k: (c, d + np.eye(1, d.shape[1])[0] * shift)
+                                              for k, (c, d) in s.blocks.items()})
+                           for s in self.feed.steps())  # type: ignore[operator]
+            self._next = next(self._steps, None)
+
+    def _finish(self) -> None:
+        for key, pub in self.pubs.items():
+            cols = self.contract.topic(key).columns or ("t",)
+            pub.publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols)))))
+        if (info := self.feed.finished_info()) is not None:
+            self.info_pub.publish(String(data=info))
+        for pub in self.pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+        self.get_logger().info(f"finished: {self.n_steps} blocks, last sample t = {self._sent_t:.6f} s")
+        self.done.set_result(True)
+
+
+
+def main(args: list[str] | None = None) -> int:
+    """Publish the feed until it ends (exit 0), fails to open (exit 1) or is interrupted."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = TableSource()
+        rclpy.spin_until_future_complete(node, node.done)
+        return node.exit_code
+    except RisTwinError as exc:
+        rclpy.logging.get_logger("table_source").error(f"cannot start: {exc}")
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,144 @@
+"""The twin node: input sample blocks in, every integrated sample and the latest state and alarms out."""
+from __future__ import annotations
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray, PoseStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+from ris_twin.io import BlockError, decode_block, fill_float64_multiarray, load_contract
+from ris_twin.nodes import _messages as m
+from ris_twin.nodes._align import SENSORS
+from ris_twin.nodes._config import TWIN_PARAMS, TwinNodeConfig
+from ris_twin.nodes._params import declare, on_set
+from ris_twin.nodes._qos import qos_profile
+from ris_twin.nodes._twin_core import TwinCore
+
+INPUTS = ("table_motion", *SENSORS)
+OUTPUTS = {"twin_block": Float64MultiArray, "twin_state": JointState, "platform_pose": PoseStamped,
+           "balls": PoseArray, "cabinet_accel": JointState, "measured_pose": PoseStamped,
+           "residual": JointState, "alarms": DiagnosticArray}
+
+
+class TwinNode(Node):
+    """Subscribes to the contract's input topics, feeds the twin engine, publishes its outputs."""
+
+    def __init__(self) -> None:
+        super().__init__("twin")
+        self.contract = load_contract()
+        self.cfg = TwinNodeConfig.from_values(declare(self, TWIN_PARAMS))
+        self.add_on_set_parameters_callback(on_set(self, TwinNodeConfig.from_values, self._apply))
+        self.core = TwinCore(self.cfg)
+        self.pubs = {k: self.create_publisher(t, self.contract.topic(k).name, qos_profile(self.contract.topic(k)))
+                     for k, t in OUTPUTS.items()}
+        for key in INPUTS:
+            spec = self.contract.topic(key)
+            self.create_subscription(Float64MultiArray, spec.name, lambda msg, k=key: self._on_block(k, msg),
+                                     qos_profile(spec))
+        info = self.contract.topic("test_info")
+        self.create_subscription(String, info.name, self._on_info, qos_profile(info))
+        self.expected: list[str] = []
+        self._graph_checked = False
+        self._dirty = False
+        self._timer = self.create_timer(1.0 / self.cfg.output_rate_hz, self._tick)
+        self.get_logger().info(f"twin ready: preset {self.cfg.preset}, direction {self.cfg.direction}, "
+                               f"outputs at {self.cfg.output_rate_hz:g} Hz")
+
+    def _apply(self, cfg: TwinNodeConfig) -> None:
+        rate_changed = cfg.output_rate_hz != self.cfg.output_rate_hz
+        self.cfg = self.core.cfg = cfg
+        if rate_changed:
+            self._timer.cancel()
+            self._timer = self.create_timer(1.0 / cfg.output_rate_hz, self._tick)
+
+    def _on_info(self, msg: String) -> None:
+        line = self.core.test_info(msg.data)
+        if line:
+            self.get_logger().info(line)
+
+    def _on_block(self, key: str, msg: Float64MultiArray) -> None:
+        try:
+            cols, data = decode_block(msg, source=self.contract.topic(key).name)
+        except BlockError as exc:
+            self.core.bad_block(str(exc))
+            self._publish_alarms()
+            return
+        self._expect(key)
+        self._publish(self.core.push(key, cols, data, self.expected))
+        if key == "table_motion" and data.shape[0] == 0:
+            self._publish_end()
+
+    def _expect(self, key: str) -> None:
+        if not self.expected and not self._graph_checked:
+            self._graph_checked = True
+            self.expected = [k for k in SENSORS if self.count_publishers(self.contract.topic(k).name) > 0]
+        if key != "table_motion" and key not in self.expected:
+            self.expected.append(key)
+
+    def _publish(self, outs: list) -> None:
+        for out in outs:
+            if len(out):
+                msg = fill_float64_multiarray(Float64MultiArray(), out.block_columns(), out.block_array())
+                self.pubs["twin_block"].publish(msg)
+                self._dirty = True
+        if self.core.new_events:
+            self._publish_alarms()
+
+    def _publish_end(self) -> None:
+        self._tick()
+        cols = self.core.columns()
+        self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols)))))
+        self.get_logger().info(f"input ended after {self.core.n_samples} samples (t = {self.core.last_t:.6f} s)")
+
+    def _publish_alarms(self) -> None:
+        events = [e for e in self.core.new_events if e.level > 0] or self.core.new_events
+        stamp = min((e.stamp for e in events), default=self.core.last_t)
+        for ev in events:
+            log = self.get_logger().warning if ev.level else self.get_logger().info
+            log(f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}")
+        self.core.new_events.clear()
+        if self.core.status:
+            self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status))
+
+    def _tick(self) -> None:
+        self._publish(self.core.poll(self.expected, self.cfg.dead_input_s))
+        out = self.core.latest
+        if out is None or not self._dirty:
+            if self.core.status and self.core.new_events:
+                self._publish_alarms()
+            return
+        self._dirty = False
+        t, y, frame = float(out.t[-1]), out.states[-1], self.contract.topic("twin_state").frame or "table"
+        self.pubs["twin_state"].publish(m.state(t, frame, out.block_columns()[1:1 + y.shape[0]], y))
+        self.pubs["platform_pose"].publish(m.pose_stamped(t, frame, y[:3]))
+        self.pubs["balls"].publish(m.balls(t, frame, self.core.bearing_xy(), y))
+        self.pubs["cabinet_accel"].publish(m.cabinet_accel(t, frame, out.cabinet_acc[-1],
+                                                           self.core.platform.gravity))
+        if out.measured is not None:
+            self.pubs["measured_pose"].publish(m.pose_stamped(t, frame, out.measured[-1]))
+        if out.residual is not None:
+            self.pubs["residual"].publish(m.joint_state(t, frame, m.RESIDUAL_NAMES, out.residual[-1]))
+        self.pubs["alarms"].publish(m.alarm_array(t, self.core.status))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the twin node until shutdown (Ctrl-C or SIGTERM)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = TwinNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
