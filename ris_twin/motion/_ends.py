@@ -40,35 +40,39 @@ def fix_ends(a: NDArray[np.float64], dt: float, b1: NDArray[np.float64],
     return out + c[0] * b1 + c[1] * b2
 
 
-def remove_drift(a: NDArray[np.float64], dt: float, weight: NDArray[np.float64], degree: int
-                 ) -> NDArray[np.float64]:
+class DriftRemover:
     """Baseline correction: subtract the slow drift of the displacement, then zero the ends.
 
     The correction is ``weight(t) * sum_k c_k P_k(s)`` (Legendre polynomials ``P_k`` of
-    ``s = 2 t / T - 1``, k <= ``degree``), its coefficients fitted by least squares so that its
-    double integral matches the displacement of ``a``; with ``weight`` a smooth envelope that is zero
-    at both ends, the correction only holds periods longer than about ``2 T / degree``. Finally
-    ``fix_ends`` sets the end velocity and displacement exactly to zero.
+    ``s = 2 t / T - 1``, k <= ``degree``). First ``fix_ends`` (with k = 0, 1) sets the end velocity
+    and displacement to zero; then the k >= 2 shapes, each made end-neutral the same way, are
+    fitted by least squares to the displacement and subtracted, so the ends stay exact. With
+    ``weight`` a smooth envelope, zero at both ends, the correction only holds periods longer than
+    about ``2 T / degree``. The basis and its pseudo-inverse are built once.
 
     Args:
-        a: acceleration, shape (n,) [m/s^2 or any unit].
-        dt: sample interval [s].
         weight: envelope, shape (n,).
+        dt: sample interval [s].
         degree: highest Legendre degree (>= 1).
     """
-    n = a.size
-    s = np.linspace(-1.0, 1.0, n)
-    basis = [weight * np.polynomial.legendre.Legendre.basis(k)(s) for k in range(degree + 1)]
 
-    def disp(x: NDArray[np.float64]) -> NDArray[np.float64]:
-        return cumulative_trapezoid(cumulative_trapezoid(x, dx=dt, initial=0.0), dx=dt,
-                                    initial=0.0)
+    def __init__(self, weight: NDArray[np.float64], dt: float, degree: int) -> None:
+        s = np.linspace(-1.0, 1.0, weight.size)
+        basis = [weight * np.polynomial.legendre.Legendre.basis(k)(s) for k in range(degree + 1)]
+        self._dt = dt
+        self._b0, self._b1 = basis[0], basis[1]
+        shapes = [fix_ends(b, dt, self._b0, self._b1) for b in basis[2:]]
+        self._shapes = np.column_stack(shapes) if shapes else np.zeros((weight.size, 0))
+        if shapes:
+            self._pinv = np.linalg.pinv(np.column_stack([self._disp(b) for b in shapes]))
 
-    a0 = fix_ends(a, dt, basis[0], basis[1])
-    if degree < 2:
-        return a0
-    # fit only with shapes of zero end velocity and displacement, so the ends stay exact
-    shapes = [fix_ends(b, dt, basis[0], basis[1]) for b in basis[2:]]
-    mat = np.column_stack([disp(b) for b in shapes])
-    coef, *_ = np.linalg.lstsq(mat, disp(a0), rcond=None)
-    return a0 - np.column_stack(shapes) @ coef
+    def _disp(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        v = cumulative_trapezoid(x, dx=self._dt, initial=0.0)
+        return cumulative_trapezoid(v, dx=self._dt, initial=0.0)
+
+    def __call__(self, a: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The corrected acceleration, shape (n,): end velocity and displacement zero."""
+        a0 = fix_ends(a, self._dt, self._b0, self._b1)
+        if self._shapes.shape[1] == 0:
+            return a0
+        return a0 - self._shapes @ (self._pinv @ self._disp(a0))

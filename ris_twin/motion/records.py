@@ -17,8 +17,8 @@ __all__ = ["read_at2", "read_csv", "load_record"]
 
 _NUM = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[EeDd][-+]?\d+)?)"
 # NGA style: "NPTS=  4000, DT= .01000 SEC" (also "NPTS= 4000, DT= 0.0100 SEC," and lower case)
-_HDR_NGA = re.compile(r"^\s*NPTS\s*=\s*(\d+)\s*[, ]\s*DT\s*=\s*" + _NUM + r"\s*(?:SEC\w*)?\s*,?\s*$",
-                      re.IGNORECASE)
+_HDR_NGA = re.compile(
+    r"^\s*NPTS\s*=\s*(\d+)\s*[, ]\s*DT\s*=\s*" + _NUM + r"\s*(?:SEC\w*)?\s*,?\s*$", re.IGNORECASE)
 # old PEER style: "4164 0.0100 NPTS, DT"
 _HDR_OLD = re.compile(r"^\s*(\d+)\s*,?\s+" + _NUM + r"\s+NPTS\s*,\s*DT\b.*$", re.IGNORECASE)
 _UNIFORM_RTOL = 1e-6

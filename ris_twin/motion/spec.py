@@ -22,8 +22,9 @@ def _pulse_args(spec: str, body: str) -> dict[str, float]:
     for item in body.split(","):
         key, sep, text = (s.strip() for s in item.partition("="))
         if not sep or key not in _PULSE_KEYS:
-            raise MotionError(OPTION, spec, f"unknown pulse setting {item.strip()!r}; use key=value "
-                              f"with keys {', '.join(sorted(_PULSE_KEYS))}")
+            keys = ", ".join(sorted(_PULSE_KEYS))
+            raise MotionError(OPTION, spec, f"unknown pulse setting {item.strip()!r}; use "
+                              f"key=value with keys {keys}")
         try:
             val = float(text)
         except ValueError:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pyrotd
 from numpy.typing import NDArray
+from scipy.fft import next_fast_len
 
 from ris_twin.motion.errors import MotionError
 from ris_twin.motion.ground_motion import G, GroundMotion
@@ -46,7 +47,7 @@ def psa_g(ag_g: NDArray[np.float64], dt: float, freqs_hz: NDArray[np.float64],
         f = freqs_hz[sel]
         pad = min(_RING_TIME_CONSTANTS / (2 * math.pi * damping * float(np.min(f))), _MAX_PAD)
         n = ag_g.size + int(math.ceil(pad / dt))
-        x = np.zeros(1 << (n - 1).bit_length())
+        x = np.zeros(next_fast_len(n, real=True))
         x[: ag_g.size] = ag_g
         resp = pyrotd.calc_spec_accels(dt, x, f, damping)
         out[sel] = np.asarray(resp.spec_accel, dtype=np.float64)

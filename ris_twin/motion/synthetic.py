@@ -7,15 +7,19 @@ builds a stand-in deterministically from a seed:
    exponential decay, cosine taper to zero at the end);
 2. iterative frequency-domain spectral matching: the Fourier amplitudes are multiplied by
    ``(target / PSA) ** gain`` interpolated in log frequency, where PSA is the 2 %-damped
-   pseudo-spectral acceleration from pyrotd (``spectrum.psa_g``). There is no maintained spectral
-   matching library on PyPI (RSPMatch/REQPY style wavelet matchers are not packaged), so this is a
-   plain loop around pyrotd. The target is ``margin x RRS`` from ``f_follow`` (0.7 Hz) to 50 Hz;
-   below ``f_follow`` it keeps falling as ``(f / f_follow) ** low_slope`` under the RRS shape, so the
-   table displacement stays within the stroke; above ``f_top`` the content is cut off;
+   pseudo-spectral acceleration from pyrotd (``spectrum.psa_g``). No well-established spectral
+   matching library is on PyPI (RSPMatch is Fortran, not packaged; ``reqpy-m`` 0.4, 2026, is a
+   young 0.x research package), so rather than a new dependency this is a plain loop around
+   pyrotd. The target is ``margin x RRS`` from ``f_follow`` (0.95 Hz) to 50 Hz;
+   below ``f_follow`` it keeps falling as ``(f / f_follow) ** low_slope`` under the RRS shape, so
+   the table displacement stays within the stroke; above ``f_top`` the content is cut off;
 3. after every pass, the local RMS (1 s Hann window) is pulled back to the envelope (the
-   frequency-domain scaling smears it), and an exact baseline correction (a multiple of
-   the envelope and of envelope x t, see ``_ends.fix_ends``) make the final velocity and
-   displacement zero; the spectrum is then re-checked by the next pass.
+   frequency-domain scaling smears it), and an exact baseline correction (envelope x Legendre
+   polynomials fitted to the displacement drift, see ``_ends.DriftRemover``) makes the final
+   velocity and displacement zero; the spectrum is then re-checked by the next pass;
+4. above 7 Hz the RRS is only a floor, so a high-frequency boost of the target (smoothstep from
+   7 to 12 Hz) is adjusted every pass to bring the PGA to ``pga_g`` (1.55 g, thesis: "in excess
+   of 1.5g"); a last uniform scaling (a fraction of a percent) sets it exactly.
 
 The shipped record ``ris_twin/data/verteq2_like.csv`` is ``tools/make_verteq2.py --seed 2``.
 """
@@ -28,7 +32,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ris_twin.motion._ends import remove_drift
+from ris_twin.motion._ends import DriftRemover
 from ris_twin.motion.errors import MotionError
 from ris_twin.motion.ground_motion import G, GroundMotion
 from ris_twin.motion.records import read_csv
@@ -194,6 +198,7 @@ def make_verteq2_like(params: SyntheticParams | None = None,
     strong = (t >= p.rise) & (t <= p.strong_end)
     start_taper = 0.5 * (1 - np.cos(math.pi * np.clip(t / p.start_taper, 0.0, 1.0)))
     width = int(round(p.rms_window / p.dt))
+    drift = DriftRemover(env, p.dt, p.drift_degree)
     # above 7 Hz the RRS is only a floor: a boost there, adjusted every pass, steers the PGA
     x = np.clip(np.log(fm / 7.0) / math.log(12.0 / 7.0), 0.0, 1.0)
     hf_shape = x * x * (3 - 2 * x)
@@ -208,7 +213,7 @@ def make_verteq2_like(params: SyntheticParams | None = None,
         a = np.fft.irfft(np.fft.rfft(a, n_fft) * gain_b, n_fft)[:n]
         if it < n_shape:
             a = _reshape(a, env, strong, width, p.reshape)
-        a = remove_drift(a * start_taper * (env > 0), p.dt, env, p.drift_degree)
+        a = drift(a * start_taper * (env > 0))
     if p.pga_g is not None:
         a *= p.pga_g / float(np.max(np.abs(a)))
     return GroundMotion(a * G, p.dt, "verteq2_like",

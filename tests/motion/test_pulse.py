@@ -10,7 +10,8 @@ from ris_twin.motion import G, TABLE_PEAK_ACCEL_G, MotionError, pulse
 
 
 @pytest.mark.parametrize(("disp", "vel", "ramp"), [
-    (0.15, 0.75, None), (0.10, 0.75, None), (0.20, 0.75, None), (0.15, 0.75, 0.1), (0.05, 1.5, 0.03),
+    (0.15, 0.75, None), (0.10, 0.75, None), (0.20, 0.75, None), (0.15, 0.75, 0.1),
+    (0.05, 1.5, 0.03),
 ])
 def test_pulse_kinematics(disp: float, vel: float, ramp: float | None) -> None:
     m = pulse(disp, vel, ramp)

@@ -31,7 +31,8 @@ def test_verteq2_and_file(ielc180: Path) -> None:
     ("pulse:disp=0.9", r"pulse\.disp = 0\.9 \(--motion pulse:disp=0\.9\).*\(0, 0\.5\]"),
     ("sine", r"--motion = 'sine'.*must be 'pulse'"),
     ("file:", r"--motion = 'file:'"),
-    ("file:/no/such.AT2", r"file = '/no/such\.AT2' \(--motion file:/no/such\.AT2\).*does not exist"),
+    ("file:/no/such.AT2",
+     r"file = '/no/such\.AT2' \(--motion file:/no/such\.AT2\).*does not exist"),
 ])
 def test_bad_specs(spec: str, match: str) -> None:
     with pytest.raises(MotionError, match=match):
