@@ -43,7 +43,7 @@ class Segment:
 
 
 def _fmt(x: float) -> str:
-    return f"{x:.6g}"
+    return f"{x:.9g}"
 
 
 def _count_issue(issues: list[Issue], mask: NDArray[np.bool_], t: NDArray[np.float64], fallback: float,
@@ -52,7 +52,11 @@ def _count_issue(issues: list[Issue], mask: NDArray[np.bool_], t: NDArray[np.flo
     if n == 0:
         return
     i = int(np.argmax(mask))
-    stamp = float(t[i]) if math.isfinite(t[i]) else fallback
+    if math.isfinite(t[i]):
+        stamp = float(t[i])
+    else:  # the stamp of the last good sample before it
+        before = np.flatnonzero(np.isfinite(t[:i]))
+        stamp = float(t[before[-1]]) if before.size else fallback
     issues.append(Issue(stamp, level, cause, f"{n} sample(s) {what} (first at index {i}, t = {_fmt(stamp)} s)",
                         {"count": str(n), "index": str(i), "t": _fmt(stamp)}))
 

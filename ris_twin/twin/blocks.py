@@ -143,4 +143,4 @@ class OutputBlock:
     def block_array(self) -> NDArray[np.float64]:
         """(k, c) rows for ``/ris/twin/block``: t, states, acc, cabinet accelerations (flattened)."""
         k = self.t.shape[0]
-        return np.hstack([self.t[:, None], self.states, self.acc, self.cabinet_acc.reshape(k, -1)])
+        return np.hstack([self.t[:, None], self.states, self.acc, self.cabinet_acc.reshape(k, 2 * self.cabinet_acc.shape[1])])
