@@ -74,16 +74,26 @@ class Recorder(Node):
             split_size_bytes=int(cfg.split_size_mb * 1e6) or None,
             split_duration_s=cfg.split_duration_s or None,
         )
-        self._subs = []
+        self._subs: dict[str, object] = {}
         for spec in self.specs:
             self.writer.add_topic(spec.name, spec.type, spec.qos)
             cb = partial(self._on_message, spec.name)
-            self._subs.append(self.create_subscription(_message_class(spec.type), spec.name, cb, _qos(spec, cfg.queue_depth), raw=True))
+            self._subs[spec.name] = self.create_subscription(_message_class(spec.type), spec.name, cb, _qos(spec, cfg.queue_depth), raw=True)
         self.create_timer(0.5, self.writer.flush)
         self.get_logger().info(f"recording {len(self.specs)} topics into {cfg.output}")
 
     def _on_message(self, topic: str, data: bytes) -> None:
-        self.writer.write_cdr(topic, data, time.time_ns())
+        """Write the message, then drain the subscription's queue without the executor's
+        per-message overhead (the executor alone manages ~1-2k callbacks/s)."""
+        write = self.writer.write_cdr
+        write(topic, data, time.time_ns())
+        sub = self._subs[topic]
+        for _ in range(10000):
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, True)
+            if got is None:
+                return
+            write(topic, got[0], time.time_ns())
 
     def close(self) -> None:
         """Finish the bag and log what was recorded."""
