@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import cumulative_trapezoid
+
+from ris_twin.motion.ground_motion import cumulative_trapezoid
 
 
 def end_values(a: NDArray[np.float64], dt: float) -> tuple[float, float]:

@@ -6,9 +6,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import cumulative_trapezoid
 
 from ris_twin.motion.errors import MotionError
+
+
+def cumulative_trapezoid(y: NDArray[np.float64], dx: float, initial: float = 0.0) -> NDArray[np.float64]:
+    """Cumulative trapezoidal integral (same result as scipy.integrate.cumulative_trapezoid with
+    ``initial=0``); here so that importing ris_twin.motion does not pay scipy.integrate's 0.5 s."""
+    out = np.empty(len(y), dtype=np.float64)
+    out[0] = initial
+    np.cumsum(0.5 * dx * (y[1:] + y[:-1]), out=out[1:])
+    if initial:
+        out[1:] += initial
+    return out
 
 __all__ = ["G", "GroundMotion"]
 
