@@ -92,7 +92,8 @@ class TwinCore:
             self._set_health(0, "input resumed", {})
         if data.shape[0] == 0:
             return self.flush() if key == "table_motion" else []
-        self.ended = False
+        if key == "table_motion":
+            self.ended = False
         try:
             self._aligner.push(key, columns, data)
         except StreamError as exc:

@@ -1,0 +1,19 @@
+# twin parameters (ros2 run ris_twin twin --ros-args --params-file this.yaml).
+# Meaning and ranges: docs/nodes.md and `ros2 param describe /twin <name>`.
+twin:
+  ros__parameters:
+    preset: "single"    # platform preset name (msg_config/presets) or path to a preset YAML
+    cabinets: 0    # number of ganged cabinets N; 0 = the preset's  [0, 16]
+    ecc_x: .nan    # mass eccentricity e_x (m); NaN = the preset's
+    ecc_y: .nan    # mass eccentricity e_y (m); NaN = the preset's
+    direction: "side-to-side"    # loading direction: front-to-back, side-to-side or degrees
+    sample_rate_hz: 4096.0    # input sample rate (Hz) = 1 / integration step  [20, 100000]
+    from_test_info: true    # take platform and direction from /ris/test_info when it arrives before the first sample
+    output_rate_hz: 50.0    # rate of state/pose/balls/cabinet/residual/alarm topics (Hz)  [1, 1000]
+    dead_input_s: 1.0    # no input for this long (s, wall time) raises the health alarm  [0.05, 3600]
+    margin_fraction: 0.8    # displacement-margin warning at this fraction of the capacity  [0.01, 1]
+    capacity_m: 0.18    # displacement capacity d_max (m), 2 r_max  [0.001, 10]
+    accel_levels_g: [0.25, 0.3, 0.33]    # cabinet acceleration levels (g): operational, allowable, impact
+    hysteresis: 0.05    # relative hysteresis for clearing an alarm  [0, 0.99]
+    clear_after_s: 0.5    # an alarm clears after staying below for this long (s)  [0, 3600]
+    measured_spike_g: 0.6    # measured platform acceleration spike = impact (g)  [0.01, 1000]

@@ -1,0 +1,250 @@
+"""``ris-twin live``: table source, twin and recorder on ROS 2, as three processes or in one.
+
+The CLI parses the model and motion options and calls :func:`run_live`; this module adds the live
+options (:func:`add_live_arguments`), starts the nodes, prints alarms as they are raised and a
+summary at the end, and leaves ``OUT/<run>.mcap`` with the inputs and every twin output.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import signal
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+
+from ris_twin.model import response
+from ris_twin.motion.synthetic import write_csv
+from ris_twin.nodes._info import platform_dict
+from ris_twin.nodes._procs import Child, live_env, write_params
+from ris_twin.nodes._runner import RunnerNode
+
+if TYPE_CHECKING:
+    from ris_twin.model import PlatformParams
+    from ris_twin.motion import GroundMotion
+
+__all__ = ["add_live_arguments", "run_live"]
+
+
+def _echo(text: str) -> None:
+    print(text, flush=True)  # noqa: T201 - the CLI's voice
+
+
+def _rate(text: str) -> float:
+    if text.strip().lower() in ("max", "0"):
+        return 0.0
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and 0 < v <= 1000):  # noqa: PLR2004
+        raise argparse.ArgumentTypeError(f"--rate {text!r}: must be a factor in (0, 1000] or 'max'")
+    return v
+
+
+def add_live_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ris-twin live`` beyond the model/motion ones of ``simulate``."""
+    g = parser.add_argument_group("live (ROS 2)")
+    g.add_argument("--replay", metavar="BAG.mcap", help="replay the inputs of a bag instead of simulating")
+    g.add_argument("--rate", type=_rate, default=1.0, metavar="FACTOR|max",
+                   help="speed: 1 = real time (default), 2 = twice as fast, max = as fast as the twin keeps up")
+    g.add_argument("--block-ms", type=float, default=15.625, metavar="MS",
+                   help="samples per published block as a duration (default 15.625 ms = 64 samples at 4096 Hz)")
+    g.add_argument("--out", default="out", metavar="DIR", help="folder of the recorded bag (default out)")
+    g.add_argument("--single-process", action="store_true", help="run the three nodes in this process")
+    g.add_argument("--quiet", action="store_true", help="print only the summary")
+
+
+def _run_name(motion: GroundMotion | str, scale: float, deg: float, replay: str | None) -> str:
+    base = Path(replay).stem if replay else (motion if isinstance(motion, str) else motion.name or "motion")
+    raw = f"{base}_{scale:g}pct_{deg:g}deg_{time.strftime('%Y%m%d_%H%M%S')}"
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", raw)
+
+
+def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams, motion: GroundMotion | str,
+                 deg: float, scale: float, duration: float | None, bag: Path) -> dict[str, dict[str, Any]]:
+    import yaml
+
+    preset = tmp / "platform.yaml"
+    preset.write_text(yaml.safe_dump(platform_dict(params), sort_keys=False), encoding="utf-8")
+    common = {"preset": str(preset), "direction": repr(float(deg))}
+    if isinstance(motion, str):
+        spec = motion
+    else:
+        write_csv(motion, tmp / "motion.csv")
+        spec = f"file:{tmp / 'motion.csv'}"
+    source = {**common, "rate": float(args.rate), "block_ms": float(args.block_ms), "motion": spec,
+              "scale_percent": float(scale), "duration_s": float(duration or 0.0), "wait_for_subscribers": 2,
+              "bag": str(args.replay or "")}
+    return {"table_source": source, "twin": {**common, "from_test_info": True},
+            "ris_recorder": {"output": str(bag)}}
+
+
+def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -> None:
+    from ris_twin.io import open_bag
+
+    cols, rows = runner.table()
+    if rows.shape[0]:
+        ns = params.n_states
+        i_acc = cols.index("ddu_x")
+        r = response(params, rows[:, 0], rows[:, 1:1 + ns], rows[:, i_acc:i_acc + 3], np.zeros((rows.shape[0], 2)))
+        cab = rows[:, i_acc + 3:].reshape(rows.shape[0], -1, 2)  # the twin's eq 5.6 total accelerations
+        a_max_g = float(np.sqrt((cab**2).sum(axis=2)).max() / params.gravity)
+        hit = f"yes, at t = {r.impact_time_s:.4f} s (bearing {r.impact_bearing})" if r.impact else "no"
+        echo(f"summary: {rows.shape[0]} samples, t = {rows[0, 0]:.4f} .. {rows[-1, 0]:.4f} s; a_max = "
+             f"{a_max_g:.4f} g, d_max = {r.d_max_m:.4f} m, theta_max = {r.theta_max_rad:.5f} rad, impact: {hit}")
+    raised = sorted({(k, lv) for k, lv, _s, _m in runner.raised})
+    echo("alarms raised: " + (", ".join(f"{k} (level {lv})" for k, lv in raised) or "none"))
+    try:
+        counts = open_bag(bag, strict=False).topics()
+        echo(f"recorded {bag}: " + ", ".join(f"{k} {v.count}" for k, v in sorted(counts.items())))
+    except Exception as exc:  # noqa: BLE001 - the summary must not fail the run
+        echo(f"recorded bag {bag} not readable: {exc}")
+
+
+def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: GroundMotion | str, direction_deg: float,
+             scale_percent: float, duration: float | None) -> int:
+    """Run the twin live on ROS 2 and record it. Returns the exit code (0 = success)."""
+    echo = (lambda _s: None) if args.quiet else _echo
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    name = _run_name(motion, scale_percent, direction_deg, args.replay)
+    bag = out / f"{name}.mcap"
+    with tempfile.TemporaryDirectory(prefix="ris_live_") as tmpd:
+        tmp = Path(tmpd)
+        nodes = _node_params(args, tmp, params=params, motion=motion, deg=direction_deg, scale=scale_percent,
+                             duration=duration, bag=bag)
+        runner_fn = _run_single if args.single_process else _run_processes
+        code, runner = runner_fn(nodes, tmp, echo)
+        if runner is not None:
+            _summary(runner, params, bag, _echo)
+            runner.destroy_node()
+        return code
+
+
+class _Stop:
+    def __init__(self) -> None:
+        self.flag = threading.Event()
+        self._old = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def _handle(self, signum: int, _frame: Any) -> None:
+        self.flag.set()
+
+    def restore(self) -> None:
+        for s, h in self._old.items():
+            signal.signal(s, h)
+
+
+def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tuple[int, RunnerNode | None]:
+    env = live_env()
+    import os
+
+    os.environ["ROS_DOMAIN_ID"], os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_DOMAIN_ID"], "LOCALHOST"
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]), signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    runner = RunnerNode(echo, context=ctx)
+    exe = SingleThreadedExecutor(context=ctx)
+    exe.add_node(runner)
+    stop = _Stop()
+    files = {k: write_params(tmp / f"{k}.yaml", k, v) for k, v in nodes.items()}
+    mod = {"table_source": "table_source", "twin": "twin", "ris_recorder": "recorder"}
+    kids: dict[str, Child] = {}
+    code = 0
+    try:
+        for key in ("ris_recorder", "twin"):
+            kids[key] = Child(mod[key], files[key], tmp / f"{key}.log", env)
+        tm, tb = runner.contract.topic("table_motion").name, runner.contract.topic("twin_block").name
+        deadline = time.monotonic() + 30.0
+        while not stop.flag.is_set() and time.monotonic() < deadline and not (
+                runner.count_subscribers(tm) >= 2 and runner.count_subscribers(tb) >= 2):  # noqa: PLR2004
+            exe.spin_once(timeout_sec=0.05)
+        kids["table_source"] = Child("table_source", files["table_source"], tmp / "table_source.log", env)
+        echo(f"live: domain {env['ROS_DOMAIN_ID']}, recording to {nodes['ris_recorder']['output']}")
+        src_code: int | None = None
+        end_wait: float | None = None
+        while not stop.flag.is_set():
+            exe.spin_once(timeout_sec=0.05)
+            src_code = kids["table_source"].poll() if src_code is None else src_code
+            if src_code is not None and end_wait is None:
+                end_wait = time.monotonic() + (30.0 if src_code == 0 else 1.0)
+            if end_wait is not None and (runner.ended or time.monotonic() > end_wait):
+                break
+            if any(k.poll() is not None for n, k in kids.items() if n != "table_source"):
+                break
+        t_end = time.monotonic() + 0.5
+        while time.monotonic() < t_end:
+            exe.spin_once(timeout_sec=0.05)
+        if stop.flag.is_set():
+            echo("live: interrupted, stopping the nodes")
+            code = 130
+        elif src_code:
+            echo(f"live: the table source failed (exit {src_code}):\n{kids['table_source'].tail()}")
+            code = 1
+        elif not runner.ended:
+            echo("live: the twin did not finish; its log:\n" + kids["twin"].tail())
+            code = 1
+    finally:
+        for key in ("table_source", "twin", "ris_recorder"):
+            if key in kids:
+                kids[key].stop()
+        stop.restore()
+        exe.shutdown()
+        rclpy.try_shutdown(context=ctx)
+    return code, runner
+
+
+def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tuple[int, RunnerNode | None]:
+    from ris_twin.nodes.recorder import Recorder
+    from ris_twin.nodes.table_source import TableSource
+    from ris_twin.nodes.twin import TwinNode
+
+    env = live_env()
+    import os
+
+    os.environ["ROS_DOMAIN_ID"], os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_DOMAIN_ID"], "LOCALHOST"
+    files = [str(write_params(tmp / f"{k}.yaml", k, v)) for k, v in nodes.items()]
+    argv = ["--ros-args", *[x for f in files for x in ("--params-file", f)]]
+    rclpy.init(args=argv, domain_id=int(env["ROS_DOMAIN_ID"]))
+    exe = MultiThreadedExecutor(num_threads=4)
+    made: list[Any] = []
+    code = 0
+    try:
+        runner = RunnerNode(echo)
+        recorder, twin = Recorder(), TwinNode()
+        made += [runner, recorder, twin]
+        for n in made:
+            exe.add_node(n)
+        source = TableSource()
+        made.append(source)
+        exe.add_node(source)
+        echo(f"live (single process): domain {env['ROS_DOMAIN_ID']}")
+        exe.spin_until_future_complete(source.done)
+        end = time.monotonic() + 30.0
+        while not runner.ended and time.monotonic() < end:
+            exe.spin_once(timeout_sec=0.05)
+        for _ in range(10):
+            exe.spin_once(timeout_sec=0.05)
+        code = 0 if runner.ended else 1
+    except KeyboardInterrupt:
+        code = 130
+    except Exception as exc:  # noqa: BLE001 - reported, never a traceback
+        echo(f"live: {exc}")
+        code = 1
+    finally:
+        for n in reversed(made):
+            if hasattr(n, "close"):
+                n.close()
+            if n is not made[0]:
+                n.destroy_node()
+        exe.shutdown()
+        rclpy.try_shutdown()
+    return code, (made[0] if made else None)
