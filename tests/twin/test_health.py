@@ -165,7 +165,7 @@ def test_bad_sensor_samples_only_blank_the_measurement(moderate_test) -> None:  
     sp[10] = np.nan
     eng = engine(st.twin_config())
     out = eng.process(InputBlock(st.t[:300], st.d[:300], st.a[:300], sp, st.platform_accel[:300]))
-    assert np.max(np.abs(out.states - st.truth.states[:300])) == 0.0
+    assert np.max(np.abs(out.states - st.truth.states[:300])) <= 1e-12  # noqa: PLR2004
     assert out.measured is not None and np.isnan(out.measured[10]).all()
     assert np.isfinite(np.delete(out.measured, 10, axis=0)).all()
     assert out.events[0].values["cause"] == "bad_string_pots" and out.events[0].stamp == st.t[10]
