@@ -6,9 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pyrotd
 from numpy.typing import NDArray
-from scipy.fft import next_fast_len
 
 from ris_twin.motion.errors import MotionError
 from ris_twin.motion.ground_motion import G, GroundMotion
@@ -47,6 +45,9 @@ def psa_g(ag_g: NDArray[np.float64], dt: float, freqs_hz: NDArray[np.float64],
         f = freqs_hz[sel]
         pad = min(_RING_TIME_CONSTANTS / (2 * math.pi * damping * float(np.min(f))), _MAX_PAD)
         n = ag_g.size + int(math.ceil(pad / dt))
+        import pyrotd  # imported here: pyrotd + scipy.fft add 0.3 s to every start-up
+        from scipy.fft import next_fast_len
+
         x = np.zeros(next_fast_len(n, real=True))
         x[: ag_g.size] = ag_g
         resp = pyrotd.calc_spec_accels(dt, x, f, damping)
