@@ -163,7 +163,9 @@ class TwinEngine:
             rows = np.flatnonzero(real)[ok]
             if rows.size:
                 try:
-                    u, th = pose_from_string_pots(layout, dl[ok] + layout.initial_lengths, d[ok])
+                    # Newton starts at the predicted pose: two iterations when the twin tracks
+                    guess = (states[rows, 0:2], states[rows, 2])
+                    u, th = pose_from_string_pots(layout, dl[ok] + layout.initial_lengths, d[ok], guess)
                     measured[rows, 0:2], measured[rows, 2] = u, th
                 except SensorError as exc:
                     stamp = float(t[rows[0]])

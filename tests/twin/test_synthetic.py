@@ -85,3 +85,18 @@ def test_twin_config_is_validated(single, moderate_test) -> None:  # type: ignor
         TwinConfig(single, DT, direction_deg=0.0, layout=moderate_test.layout)
     with pytest.raises(TwinError, match=r"TwinConfig.direction_deg = nan: must be"):
         TwinConfig(single, DT, direction_deg=float("nan"))
+
+
+def test_measured_pose_does_not_depend_on_the_model(impact_test) -> None:  # type: ignore[no-untyped-def]
+    """The exact inverse starts Newton at the prediction, but a wrong model must not bias it."""
+    from ris_twin.model import BowlParams
+
+    wrong = impact_test.params.replace(bowl=BowlParams(slope=0.05), cabinet_mass=400.0)
+    eng = engine(impact_test.twin_config(params=wrong))
+    outs = [eng.process(b) for b in impact_test.blocks(700)]
+    meas = np.vstack([o.measured for o in outs])
+    pred = np.vstack([o.states for o in outs])
+    truth = impact_test.truth.states
+    assert np.max(np.abs(pred[:, :2] - truth[:, :2])) > 0.05  # noqa: PLR2004  the model is far off
+    assert np.max(np.abs(meas[:, :2] - truth[:, :2])) < 1e-9  # noqa: PLR2004
+    assert np.max(np.abs(meas[:, 2] - truth[:, 2])) < 1e-9  # noqa: PLR2004
