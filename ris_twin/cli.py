@@ -131,7 +131,41 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def cmd_bag(args: argparse.Namespace) -> int:
+    from ris_twin.io import open_bag, recover_bag
+
+    if args.bag_command == "recover":
+        report = recover_bag(args.src, args.out)
+        print(report.summary())
+        return 0
+    with open_bag(args.path, strict=False) as bag:
+        for name, info in sorted(bag.topics().items()):
+            print(f"{name:32s} {info.type:40s} {info.count:8d}")
+    return 0
+
+
+# Commands whose options live with their subpackage: (help, module, add-arguments, run); imported only
+# when chosen, so that `ris-twin simulate` does not pay for pandas, dask, rerun or rclpy.
+_LAZY = {
+    "sweep": ("parametric study (thesis Ch. 5.5.3), local or on Dask", "ris_twin.study", "add_sweep_arguments",
+              "run_sweep_cli"),
+    "calibrate": ("fit bowl slope, radius and damping to a pulse free response", "ris_twin.study",
+                  "add_calibrate_arguments", "run_calibrate_cli"),
+    "view": ("MCAP log -> Rerun recording", "ris_twin.viz", "add_view_arguments", "run_view_cli"),
+    "analyze": ("MCAP log -> report (peaks, Table 3.1, measured vs predicted)", "ris_twin.viz",
+                "add_analyze_arguments", "run_analyze_cli"),
+}
+
+
+def _lazy(name: str):  # type: ignore[no-untyped-def]
+    import importlib
+
+    _help, module, add, run = _LAZY[name]
+    mod = importlib.import_module(module)
+    return getattr(mod, add), getattr(mod, run)
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ris-twin", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -145,14 +179,49 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no summary on stdout")
     s.set_defaults(func=cmd_simulate)
 
+    live = sub.add_parser("live", help="the live digital twin: table_source -> twin -> recorder (ROS 2)")
+    if command == "live":
+        from ris_twin.nodes.live import add_live_arguments
+
+        add_model_arguments(live)
+        add_live_arguments(live)
+    live.set_defaults(func=cmd_live)
+
+    for name, (text, _m, _a, _r) in _LAZY.items():
+        p = sub.add_parser(name, help=text)
+        if command == name:
+            add, run = _lazy(name)
+            add(p)
+            p.set_defaults(func=run)
+
+    b = sub.add_parser("bag", help="MCAP log tools: info, recover")
+    bsub = b.add_subparsers(dest="bag_command", required=True)
+    bi = bsub.add_parser("info", help="topics, types and message counts")
+    bi.add_argument("path")
+    br = bsub.add_parser("recover", help="make a valid MCAP of a file cut short (killed recorder)")
+    br.add_argument("src")
+    br.add_argument("--out", help="output file (default SRC with .recovered.mcap)")
+    b.set_defaults(func=cmd_bag)
+
     d = sub.add_parser("demo", help="the bundled default end to end")
     d.add_argument("--out", default="out", help="output folder (default out/)")
     d.set_defaults(func=cmd_demo)
     return parser
 
 
+def cmd_live(args: argparse.Namespace) -> int:
+    from ris_twin.nodes.live import run_live
+
+    params = params_from_args(args)
+    motion, direction = motion_from_args(args)
+    return int(run_live(args, params=params, motion=motion, direction_deg=direction, scale_percent=args.scale,
+                        duration=args.duration))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(command)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
