@@ -169,3 +169,22 @@ def test_bad_sensor_samples_only_blank_the_measurement(moderate_test) -> None:  
     assert out.measured is not None and np.isnan(out.measured[10]).all()
     assert np.isfinite(np.delete(out.measured, 10, axis=0)).all()
     assert out.events[0].values["cause"] == "bad_string_pots" and out.events[0].stamp == st.t[10]
+
+
+def test_divergence_keeps_the_state(single, stream, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    t, a = stream
+    eng = engine(TwinConfig(single, DT))
+    eng.process(table_block(t[:100], a[:100]))
+    before, t_before = eng.state, eng.t
+    stepper = eng._stepper  # noqa: SLF001
+    real = stepper.advance
+
+    def blow_up(ag):  # type: ignore[no-untyped-def]
+        states, derivs = real(ag)
+        states[len(states) // 2:] = np.nan
+        return states, derivs
+
+    monkeypatch.setattr(stepper, "advance", blow_up)
+    out = eng.process(table_block(t[100:150], a[100:150]))
+    assert len(out) == 0 and np.array_equal(eng.state, before) and eng.t == t_before
+    assert out.events[0].level == 2 and out.events[0].values["cause"] == "diverged"
