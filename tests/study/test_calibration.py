@@ -80,3 +80,17 @@ def test_bad_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(CalibrationError, match="--x0"):
         rec = FreeResponseRecord(np.arange(200) * 0.01, np.zeros(200), np.zeros(200))
         calibrate(rec, x0=(2.0, 0.1, 100.0))
+
+
+def test_r_not_identified_without_spherical_tail() -> None:
+    """The thesis' 15 cm pulse over 8 s never settles inside r*: R is flagged, s and c still fit."""
+    dt = 0.002
+    m = pulse(disp=0.15, vel=0.75, dt=dt, duration=8.0, start=0.5)
+    truth = calibrated_params(PlatformParams(n_cabinets=1), *TRUE)
+    tr = simulate(truth, Excitation(dt, components(m.ag, 0.0)), dt=dt, duration=m.duration)
+    rng = np.random.default_rng(3)
+    rec = FreeResponseRecord(m.t, m.displacement() + rng.normal(0, NOISE_M, m.n),
+                             tr.states[:, 1] + rng.normal(0, NOISE_M, m.n))
+    res = calibrate(rec, PlatformParams(n_cabinets=1))
+    assert not res.r_identified
+    assert abs(res.values[0] - TRUE[0]) / TRUE[0] < 0.02

@@ -80,9 +80,17 @@ def test_dask_local_identical_to_local(sweep_parser: argparse.ArgumentParser, sh
               "--ecc", "0.12", "--directions", "side-to-side"]
     assert run_sweep_cli(_args(sweep_parser, tmp_path / "loc", *common)) == 0
     assert run_sweep_cli(_args(sweep_parser, tmp_path / "dsk", *common, "--scheduler", "dask-local:2")) == 0
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                      dashboard_address=None) as cluster:
+        addr = cluster.scheduler_address
+        assert addr.startswith("tcp://")
+        assert run_sweep_cli(_args(sweep_parser, tmp_path / "tcp", *common, "--scheduler", addr)) == 0
     a = pd.read_parquet(tmp_path / "loc" / "results.parquet")
-    b = pd.read_parquet(tmp_path / "dsk" / "results.parquet")
-    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    for other in ("dsk", "tcp"):
+        b = pd.read_parquet(tmp_path / other / "results.parquet")
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
 @pytest.mark.parametrize(("extra", "option"), [
