@@ -31,7 +31,7 @@ from scipy.optimize import least_squares
 from scipy.signal import butter, sosfiltfilt
 
 from ris_twin.model import BowlParams, DampingParams, Excitation, PlatformParams, simulate
-from ris_twin.motion.direction import components, direction_vector
+from ris_twin.motion import components, direction_vector
 from ris_twin.study.errors import CalibrationError
 
 __all__ = ["FreeResponseRecord", "CalibrationResult", "calibrate", "table_acceleration", "bowl_for",

@@ -123,7 +123,7 @@ def add_calibrate_arguments(parser: argparse.ArgumentParser) -> argparse.Argumen
 def run_calibrate_cli(args: argparse.Namespace) -> int:
     """Run ``ris-twin calibrate``; returns the exit status (0 ok, 2 bad input or failed fit)."""
     from ris_twin.model import load_preset
-    from ris_twin.motion.direction import parse_direction
+    from ris_twin.motion import parse_direction
 
     try:
         base = load_preset(args.preset)

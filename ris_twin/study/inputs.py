@@ -1,41 +1,22 @@
 """Ground motions and directions for a sweep, from the ``--motion`` / ``--directions`` syntax.
 
-``verteq2`` is the shipped VERTEQ-II-like record (``ris_twin.motion``); when its data file is not
-installed the generator is run once per process instead (same record, ~7 s). ``file:PATH`` is one
-PEER AT2 or CSV record, ``dir:FOLDER`` every ``*.AT2``/``*.csv`` in a folder (sorted by name); any
-other spec goes to ``ris_twin.motion.load_motion`` when that exists (e.g. ``pulse:...``).
+``dir:FOLDER`` is every ``*.AT2``/``*.csv`` record in a folder (sorted by name); any other spec
+(``verteq2``, ``file:PATH``, ``pulse:...``) goes to :func:`ris_twin.motion.load_motion`.
 """
 from __future__ import annotations
 
-import functools
 import logging
 from pathlib import Path
 
 import numpy as np
 
-from ris_twin import motion as _motion_pkg
-from ris_twin.motion.direction import components, parse_direction
-from ris_twin.motion.errors import MotionError
-from ris_twin.motion.ground_motion import GroundMotion
-from ris_twin.motion.records import load_record
+from ris_twin.motion import GroundMotion, MotionError, components, load_motion, load_record, parse_direction
 from ris_twin.study.errors import StudyError
 
 __all__ = ["load_motions", "parse_directions", "table_components"]
 
 log = logging.getLogger(__name__)
 _SUFFIXES = (".at2", ".csv")
-
-
-@functools.lru_cache(maxsize=1)
-def _verteq2() -> GroundMotion:
-    from ris_twin.motion import synthetic
-
-    try:
-        return synthetic.verteq2()
-    except MotionError:
-        log.info("verteq2 data file missing: generating the VERTEQ-II-like record")
-        m = synthetic.make_verteq2_like()
-        return GroundMotion(m.ag, m.dt, "verteq2_like", m.source, m.t0)
 
 
 def load_motions(spec: str, option: str = "--motion") -> list[GroundMotion]:
@@ -46,11 +27,7 @@ def load_motions(spec: str, option: str = "--motion") -> list[GroundMotion]:
     """
     s = spec.strip()
     try:
-        if s == "verteq2":
-            out = [_verteq2()]
-        elif s.startswith("file:"):
-            out = [load_record(s[5:])]
-        elif s.startswith("dir:"):
+        if s.startswith("dir:"):
             folder = Path(s[4:])
             if not folder.is_dir():
                 raise StudyError(option, spec, "dir:FOLDER must name an existing folder")
@@ -58,12 +35,10 @@ def load_motions(spec: str, option: str = "--motion") -> list[GroundMotion]:
             if not files:
                 raise StudyError(option, spec, "dir:FOLDER holds no *.AT2 or *.csv record")
             out = [load_record(p) for p in files]
-        elif hasattr(_motion_pkg, "load_motion"):
-            out = [_motion_pkg.load_motion(s)]
         else:
-            raise StudyError(option, spec, "must be verteq2, file:PATH or dir:FOLDER")
+            out = [load_motion(s)]
     except MotionError as exc:
-        raise StudyError(option, spec, f"cannot load the record: {exc}") from None
+        raise StudyError(option, spec, f"cannot load the record (verteq2 | file:PATH | dir:FOLDER): {exc}") from None
     seen: dict[str, int] = {}
     named = []
     for m in out:

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ris_twin.model import PlatformParams
-from ris_twin.motion.ground_motion import GroundMotion
+from ris_twin.motion import GroundMotion
 from ris_twin.study.curves import performance_curves
 from ris_twin.study.errors import StudyError
 from ris_twin.study.grid import build_trials

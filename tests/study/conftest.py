@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from ris_twin.motion.ground_motion import GroundMotion
-from ris_twin.motion.synthetic import write_csv
+import numpy as np
+
+from ris_twin.motion import G, GroundMotion
 from ris_twin.study import add_sweep_arguments, load_motions
 
 
@@ -18,8 +19,10 @@ def short_records(tmp_path_factory: pytest.TempPathFactory) -> Path:
     m = load_motions("verteq2")[0]
     n = int(8.0 / m.dt)
     start = int(4.0 / m.dt)
-    write_csv(GroundMotion(m.ag[start:start + n], m.dt, "a", "test"), folder / "rec_a.csv")
-    write_csv(GroundMotion(0.7 * m.ag[start + n:start + 2 * n], m.dt, "b", "test"), folder / "rec_b.csv")
+    for name, ag in (("rec_a", m.ag[start:start + n]), ("rec_b", 0.7 * m.ag[start + n:start + 2 * n])):
+        rec = GroundMotion(ag, m.dt, name, "test")
+        np.savetxt(folder / f"{name}.csv", np.column_stack([rec.t, rec.ag / G]), delimiter=",", header="t,ag_g",
+                   comments="", fmt="%.10g")
     return folder
 
 

@@ -9,8 +9,7 @@ import pytest
 import yaml
 
 from ris_twin.model import Excitation, PlatformParams, load_preset, simulate
-from ris_twin.motion.direction import components
-from ris_twin.motion.pulse import pulse
+from ris_twin.motion import components, pulse
 from ris_twin.study import CalibrationError, FreeResponseRecord, add_calibrate_arguments, calibrate, run_calibrate_cli
 from ris_twin.study.calibration import calibrated_params
 
