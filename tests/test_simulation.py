@@ -31,7 +31,7 @@ def test_realtime_stepper_agrees_with_reference_on_the_50_percent_record(preset,
     ref = simulation.run(params, motion, direction_deg=direction, scale_percent=50.0, dt=1e-3, solver="reference")
     assert not ref.response.impact
     du = np.abs(rt.trajectory.states[:, 0:2] - ref.trajectory.states[:, 0:2]).max()
-    assert du <= 1e-3
+    assert du <= 1e-4  # the issue allows 1 mm; measured 1-14 um; 0.1 mm catches a regression like the 2 mm of stepping across record samples
     assert rt.response.d_max_m == pytest.approx(ref.response.d_max_m, abs=1e-3)
 
 

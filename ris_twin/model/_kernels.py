@@ -35,7 +35,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 
     HAVE_NUMBA = False
 
-__all__ = ["rhs_into", "rk4_block", "rhs_ref", "rk4_block_ref", "HAVE_NUMBA", "SC_FIELDS"]
+__all__ = ["rhs_into", "rk4_block", "rhs_many", "rhs_ref", "rk4_block_ref", "HAVE_NUMBA", "SC_FIELDS"]
 
 SC_FIELDS = ("M", "I_G", "e_x", "e_y", "R", "r_star", "s", "r_max", "s1")
 
@@ -156,6 +156,13 @@ def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, sc, states, derivs):  # type
             derivs[k, j] = kcur[j]
         a0[0] = a1x
         a0[1] = a1y
+
+
+@njit
+def rhs_many(states, ag, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
+    """dy/dt at many (state, input) pairs: ``states`` (k, ns), ``ag`` (k, 2) -> ``out`` (k, ns)."""
+    for k in range(states.shape[0]):
+        rhs_into(states[k], ag[k, 0], ag[k, 1], xi, mgb, cd, sc, out[k])
 
 
 # ---------------------------------------------------------------------------------------------

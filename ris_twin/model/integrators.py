@@ -141,22 +141,62 @@ def _grid(dt: float, duration: float) -> tuple[int, NDArray[np.float64]]:
     return n, dt * np.arange(n + 1)
 
 
+def _rhs_many(states: NDArray[np.float64], ag: NDArray[np.float64], arrays: ModelArrays) -> NDArray[np.float64]:
+    out = np.empty_like(states)
+    _kernels.rhs_many(np.ascontiguousarray(states), np.ascontiguousarray(ag), arrays.xi, arrays.mgb, arrays.cd,
+                      arrays.sc, out)
+    return out
+
+
+def internal_step(dt: float, record_dt: float) -> float:
+    """The fixed step the stepper takes for output grid ``dt`` and a record sampled at ``record_dt``.
+
+    If the record's samples fall on the output grid (``record_dt`` a whole multiple of ``dt``) the
+    step is ``dt`` itself. Otherwise a step straddling a record sample would integrate across the
+    kink of the interpolated input (RK4 drops to low order there, 1-2 mm at 50 % of the record):
+    the step becomes ``record_dt / ceil(record_dt / dt)`` (<= dt, samples on the step grid) and the
+    output grid is interpolated (cubic Hermite, 4th-order like RK4 itself).
+    """
+    ratio = record_dt / dt
+    if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
+        return dt
+    return record_dt / int(np.ceil(ratio - 1e-9))
+
+
+def _hermite(t_out: NDArray[np.float64], h: float, y: NDArray[np.float64], f: NDArray[np.float64]
+             ) -> NDArray[np.float64]:
+    """Cubic Hermite interpolation of step-grid states ``y`` (m, ns) with derivatives ``f`` at t_out."""
+    k = np.minimum((t_out / h).astype(np.int64), y.shape[0] - 2)
+    s = (t_out / h - k)[:, None]
+    h00, h10 = (1 + 2 * s) * (1 - s) ** 2, s * (1 - s) ** 2
+    h01, h11 = s * s * (3 - 2 * s), s * s * (s - 1)
+    return h00 * y[k] + h10 * h * f[k] + h01 * y[k + 1] + h11 * h * f[k + 1]
+
+
 def simulate_realtime(params: PlatformParams, exc: Excitation, dt: float, duration: float,
                       y0: NDArray[np.float64] | None = None) -> Trajectory:
-    """The real-time stepper over the whole record, on the grid 0, dt, ..., duration."""
+    """The real-time stepper over the whole record, output on the grid 0, dt, ..., duration."""
     n, t = _grid(dt, duration)
-    ag = exc.on_grid(dt, n)
-    # the record itself at the step midpoints: when dt does not divide the record's interval, the
-    # mean of the resampled end values would cut the record's corners (1 mm at 50 % of the record)
-    ag_mid = exc.at(t[:-1] + 0.5 * dt)
+    h = internal_step(dt, exc.dt)
+    m = int(np.ceil(t[-1] / h - 1e-9))
+    t_steps = h * np.arange(m + 1)
+    ag = exc.at(t_steps)
+    ag_mid = exc.at(t_steps[:-1] + 0.5 * h)
     start = time.perf_counter()
-    stepper = RealTimeStepper(params, dt, y0=y0, ag0=(ag[0, 0], ag[0, 1]))
+    stepper = RealTimeStepper(params, h, y0=y0, ag0=(ag[0, 0], ag[0, 1]))
+    d0 = stepper.derivative
     states, derivs = stepper.advance(ag[1:], ag_mid)
-    wall = time.perf_counter() - start
     states = np.vstack([stepper._y0[None], states])
-    d0 = rhs(stepper._y0, ag[0], stepper.arrays)
-    acc = np.vstack([d0[None, 3:6], derivs[:, 3:6]])
-    return Trajectory(t, states, acc, ag, "realtime", wall)
+    derivs = np.vstack([d0[None], derivs])
+    if h == dt:
+        acc = derivs[: n + 1, 3:6]
+        states, ag_out = states[: n + 1], ag[: n + 1]
+    else:
+        states = _hermite(t, h, states, derivs)
+        ag_out = exc.at(t)
+        acc = _rhs_many(states, ag_out, stepper.arrays)[:, 3:6]
+    wall = time.perf_counter() - start
+    return Trajectory(t, states, np.ascontiguousarray(acc), ag_out, "realtime", wall)
 
 
 def simulate_reference(params: PlatformParams, exc: Excitation, dt: float, duration: float,
@@ -195,7 +235,7 @@ def simulate_reference(params: PlatformParams, exc: Excitation, dt: float, durat
         y = sol.y[:, -1]
     wall = time.perf_counter() - start
     ag = exc.at(t)
-    acc = np.array([rhs(states[k], ag[k], arrays)[3:6] for k in range(n + 1)])
+    acc = _rhs_many(states, ag, arrays)[:, 3:6]
     return Trajectory(t, states, acc, ag, "reference", wall)
 
 
