@@ -92,6 +92,15 @@ class RealTimeStepper:
         """A copy of the current state (ns,)."""
         return self.y.copy()
 
+    def snapshot(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
+        """Everything that determines the next steps (state, FSAL derivative, last input, step count)."""
+        return self.y.copy(), self.kcur.copy(), self.a0.copy(), self.n_steps
+
+    def restore(self, snap: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]) -> None:
+        """Return to a :meth:`snapshot`; stepping on is then bit-identical to stepping from there."""
+        y, kcur, a0, n = snap
+        self.y, self.kcur, self.a0, self.n_steps = y.copy(), kcur.copy(), a0.copy(), int(n)
+
     @property
     def derivative(self) -> NDArray[np.float64]:
         """dy/dt at the current state and input (ns,)."""

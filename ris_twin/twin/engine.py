@@ -118,10 +118,10 @@ class TwinEngine:
                 rest_a = seg.a
             st = self._stepper
             assert st is not None  # noqa: S101  (plan() starts with an init segment)
-            saved = (st.y.copy(), st.kcur.copy(), st.a0.copy(), st.n_steps)
+            saved = st.snapshot()
             states, derivs = st.advance(rest_a)
             if not (np.isfinite(states).all() and np.isfinite(derivs).all()):
-                st.y, st.kcur, st.a0, st.n_steps = saved
+                st.restore(saved)
                 bad = int(np.argmax(~np.isfinite(states).all(axis=1)))
                 stamp = float(seg.t[len(seg.t) - len(rest_a) + bad])
                 issues.append(Issue(stamp, ERROR, "diverged",

@@ -145,3 +145,14 @@ def test_stepper_refuses_nan_without_stepping():
     with pytest.raises(Exception, match=r"samples must be finite"):
         st.advance(bad)
     assert np.array_equal(st.state, before) and st.n_steps == 3
+
+
+def test_snapshot_restore_resumes_bit_for_bit():
+    p = load_preset("single")
+    ag = _burst(90.0, dt=1 / 1024).ag
+    st = RealTimeStepper(p, 1 / 1024)
+    st.advance(ag[:100])
+    snap = st.snapshot()
+    first = st.advance(ag[100:300])[0]
+    st.restore(snap)
+    assert np.array_equal(st.advance(ag[100:300])[0], first) and st.n_steps == 300
