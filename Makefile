@@ -11,7 +11,7 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND := Agg
 OUT ?= out
 
-.PHONY: venv test demo bench clean contract
+.PHONY: venv test demo bench clean contract verteq2
 
 venv: $(STAMP)
 
@@ -30,6 +30,10 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/run.py
+
+# Regenerate the shipped VERTEQ-II-like record (byte-identical for the same seed) and its figure.
+verteq2: $(STAMP)
+	$(PY) tools/make_verteq2.py --seed 2 --out ris_twin/data/verteq2_like.csv --plot docs/img/verteq2_spectrum.png
 
 contract: $(STAMP)
 	python3 ../shared/checks/contract.py

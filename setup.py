@@ -29,7 +29,9 @@ setup(
         *tree("msg_config"),
         *tree("bags"),
     ],
-    install_requires=["numpy", "scipy", "pyyaml"],
+    # Runtime dependencies are pinned in requirements.txt (make venv); colcon builds must not reach
+    # for PyPI, so only setuptools is declared here (see README, "In a real ROS 2 Jazzy workspace").
+    install_requires=["setuptools"],
     zip_safe=True,
     maintainer="ris_twin developers",
     maintainer_email="ris-twin@example.org",
