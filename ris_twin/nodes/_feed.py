@@ -120,16 +120,28 @@ def bag_feed(cfg: SourceConfig, contract: TopicContract) -> Feed:
         if data.shape[0]:
             steps.append(Step(float(data[0, cols.index("t")]), {by_name[topic]: (cols, data)}))
     steps.sort(key=lambda s: (s.t, INPUT_KEYS.index(next(iter(s.blocks)))))
-    steps = _trim(steps, cfg.start_offset_s)
+    steps = _merge(_trim(steps, cfg.start_offset_s))
     keys = tuple(k for k in INPUT_KEYS if k in wanted and contract.topic(k).name in present)
     if not steps:
         raise NodeConfigError("start_offset_s", cfg.start_offset_s, f"leaves no samples of {cfg.bag}")
     first_t = steps[0].t
-    last = steps[-1].blocks[next(iter(steps[-1].blocks))][1]
-    dt = float(np.median(np.diff(last[:, 0]))) if last.shape[0] > 1 else 1.0 / cfg.sample_rate_hz
-    duration = float(last[-1, 0]) - first_t + dt
+    first = steps[0].blocks["table_motion"][1] if "table_motion" in steps[0].blocks else next(
+        iter(steps[0].blocks.values()))[1]
+    dt = float(np.median(np.diff(first[:, 0]))) if first.shape[0] > 1 else 1.0 / cfg.sample_rate_hz
+    last_t = max(float(d[-1, 0]) for s in steps[-3:] for _c, d in s.blocks.values())
     info = with_status(info, "replaying") if info is not None else None
-    return Feed(keys, info, lambda: iter(steps), duration, last.shape[0] * dt)
+    return Feed(keys, info, lambda: iter(steps), last_t - first_t + dt, first.shape[0] * dt)
+
+
+def _merge(steps: list[Step]) -> list[Step]:
+    """One step per DAQ block: the blocks of different streams that start at the same sample."""
+    out: list[Step] = []
+    for s in steps:
+        if out and out[-1].t == s.t and not (s.blocks.keys() & out[-1].blocks.keys()):
+            out[-1].blocks.update(s.blocks)
+        else:
+            out.append(Step(s.t, dict(s.blocks)))
+    return out
 
 
 def _selected(cfg: SourceConfig, contract: TopicContract) -> tuple[str, ...]:

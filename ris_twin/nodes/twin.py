@@ -98,8 +98,11 @@ class TwinNode(Node):
         events = [e for e in self.core.new_events if e.level > 0] or self.core.new_events
         stamp = min((e.stamp for e in events), default=self.core.last_t)
         for ev in events:
-            log = self.get_logger().warning if ev.level else self.get_logger().info
-            log(f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}")
+            text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
+            if ev.level:
+                self.get_logger().warning(text)
+            else:
+                self.get_logger().info(text)
         self.core.new_events.clear()
         if self.core.status:
             self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status))
