@@ -1,0 +1,146 @@
+"""The 3D part of the Rerun recording: table, bowls, balls, top frame and cabinets, measured ghost.
+
+Entity tree (Z up, metres; ``world`` = strong floor)::
+
+    world/table                      Transform3D: LVDT table displacement (d_x, d_y) per frame
+    world/table/deck                 static Boxes3D: the bottom frame (a flat slab below the bowls)
+    world/table/bowls                static LineStrips3D: lip circle r_max around every bowl centre xi_i
+    world/table/balls                Points3D per frame: ball centres xi_i + r_i (table frame)
+    world/table/trails               Points3D per frame: the last ``trail_s`` of ball positions
+    world/table/impacts              Points3D at each impact: the ball that passed the lip
+    world/table/platform             Transform3D: the twin's (u_x, u_y, theta)
+    world/table/platform/frame       static Boxes3D: the top frame
+    world/table/platform/cabinets    static Boxes3D: N cabinets, W x D x H at their centres
+    world/table/platform_measured    Transform3D: the measured pose (string pots), same geometry
+                                     drawn as a wireframe ghost
+
+Per-frame data are decimated to ``scene_rate_hz`` and sent columnar (one ``send_columns`` per entity).
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import rerun as rr
+
+from ris_twin.model import bearing_positions, cabinet_centres
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from ris_twin.model import PlatformParams
+
+__all__ = ["CABINET_HEIGHT", "log_geometry", "log_impacts", "log_platform", "log_table_and_balls"]
+
+CABINET_HEIGHT = 2.026
+"""Cabinet height H (m), thesis Ch. 2 (W 0.70 x D 1.20 x H 2.026 m)."""
+BALL_RADIUS = 0.025     # drawn radius of a ball (m)
+FRAME_Z = 2 * BALL_RADIUS + 0.01   # underside of the top frame above the table deck (m)
+FRAME_T = 0.08          # top-frame depth (m)
+DECK_T = 0.05           # table slab thickness (m)
+TWIN_COLOR = (70, 130, 220)
+MEASURED_COLOR = (255, 170, 40)
+CABINET_COLOR = (150, 160, 175)
+TABLE_COLOR = (95, 95, 95)
+BOWL_COLOR = (40, 200, 120)
+BALL_COLOR = (230, 230, 240)
+IMPACT_COLOR = (230, 40, 40)
+
+
+def _circle(c: NDArray[np.float64], r: float, n: int = 48) -> NDArray[np.float64]:
+    a = np.linspace(0.0, 2 * np.pi, n + 1)
+    return np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a), np.full(n + 1, 0.002)])
+
+
+def _platform_boxes(p: PlatformParams) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                                NDArray[np.float64]]:
+    xi = bearing_positions(p)
+    fx = p.n_cabinets * p.plank_spacing + 0.2
+    fy = max(p.bearing_spacing + 0.2, p.cabinet_depth)
+    frame = (np.array([[fx / 2, fy / 2, FRAME_T / 2]]), np.array([[float(xi[:, 0].mean()), 0.0, FRAME_Z + FRAME_T / 2]]))
+    cc = cabinet_centres(p, mass_centre=False)
+    half = np.tile([p.cabinet_width / 2, p.cabinet_depth / 2, CABINET_HEIGHT / 2], (p.n_cabinets, 1))
+    centres = np.column_stack([cc, np.full(p.n_cabinets, FRAME_Z + FRAME_T + CABINET_HEIGHT / 2)])
+    return frame[0], frame[1], half, centres
+
+
+def log_geometry(rec: rr.RecordingStream, p: PlatformParams, *, measured: bool) -> None:
+    """Static geometry: deck, bowl lips, top frame and cabinets (twin solid, measured as wireframe)."""
+    rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, recording=rec)
+    xi = bearing_positions(p)
+    span = np.ptp(xi, axis=0) + 0.5
+    rr.log("world/table/deck", rr.Boxes3D(half_sizes=[[span[0] / 2, span[1] / 2, DECK_T / 2]],
+                                          centers=[[float(xi[:, 0].mean()), 0.0, -DECK_T / 2]], colors=[TABLE_COLOR],
+                                          fill_mode=rr.components.FillMode.Solid, labels=["shake table"], show_labels=False),
+           static=True, recording=rec)
+    rr.log("world/table/bowls", rr.LineStrips3D([_circle(c, p.bowl.r_max) for c in xi], colors=[BOWL_COLOR],
+                                                radii=[0.004], labels=[f"bowl {i + 1}" for i in range(len(xi))],
+                                                show_labels=False), static=True, recording=rec)
+    fh, fc, ch, cc = _platform_boxes(p)
+    names = [f"cabinet {j + 1}" for j in range(p.n_cabinets)]
+    rr.log("world/table/platform/frame", rr.Boxes3D(half_sizes=fh, centers=fc, colors=[TWIN_COLOR], fill_mode=rr.components.FillMode.Solid,
+                                                    labels=["top frame (twin)"], show_labels=False),
+           static=True, recording=rec)
+    rr.log("world/table/platform/cabinets", rr.Boxes3D(half_sizes=ch, centers=cc, colors=[CABINET_COLOR],
+                                                       fill_mode=rr.components.FillMode.Solid, labels=names, show_labels=False),
+           static=True, recording=rec)
+    if measured:
+        rr.log("world/table/platform_measured/frame", rr.Boxes3D(half_sizes=fh, centers=fc, colors=[MEASURED_COLOR],
+                                                                 fill_mode=rr.components.FillMode.MajorWireframe, radii=[0.006],
+                                                                 labels=["top frame (measured)"], show_labels=False),
+               static=True, recording=rec)
+        rr.log("world/table/platform_measured/cabinets", rr.Boxes3D(half_sizes=ch, centers=cc, colors=[MEASURED_COLOR],
+                                                                    fill_mode=rr.components.FillMode.MajorWireframe, radii=[0.006]),
+               static=True, recording=rec)
+
+
+def _time(t: NDArray[np.float64]) -> list[rr.TimeColumn]:
+    return [rr.TimeColumn("time", duration=t)]
+
+
+def log_table_and_balls(rec: rr.RecordingStream, t: NDArray[np.float64], d: NDArray[np.float64],
+                        balls: NDArray[np.float64] | None, trail: int) -> None:
+    """Table translation (F,) frames and ball centres (F, n, 2) in the table frame, with trails.
+
+    Args:
+        t: (F,) frame stamps (s). d: (F, 2) table displacement (m). balls: (F, n, 2) or None.
+        trail: frames of trail behind each ball (0: none).
+    """
+    f = t.shape[0]
+    tr = np.column_stack([d, np.zeros(f)])
+    rr.send_columns("world/table", _time(t), rr.Transform3D.columns(translation=tr), recording=rec)
+    if balls is None:
+        return
+    n = balls.shape[1]
+    pos = np.concatenate([balls, np.full((f, n, 1), BALL_RADIUS)], axis=2)
+    rr.log("world/table/balls", rr.Points3D.from_fields(radii=[BALL_RADIUS], colors=[BALL_COLOR]), static=True,
+           recording=rec)
+    rr.send_columns("world/table/balls", _time(t), rr.Points3D.columns(positions=pos), recording=rec)
+    if trail > 0:
+        idx = np.maximum(np.arange(f)[:, None] - np.arange(1, trail + 1)[None, :], 0)  # (F, K)
+        tp = pos[idx].reshape(f, trail * n, 3)
+        rr.log("world/table/trails", rr.Points3D.from_fields(radii=[0.006], colors=[(120, 200, 255)]), static=True,
+               recording=rec)
+        rr.send_columns("world/table/trails", _time(t), rr.Points3D.columns(positions=tp), recording=rec)
+
+
+def log_platform(rec: rr.RecordingStream, entity: str, t: NDArray[np.float64], pose: NDArray[np.float64]) -> None:
+    """A platform pose per frame: ``pose`` (F, 3) [u_x, u_y, theta] in the table frame -> Transform3D columns."""
+    f = t.shape[0]
+    half = pose[:, 2] / 2.0
+    quat = np.column_stack([np.zeros(f), np.zeros(f), np.sin(half), np.cos(half)])
+    tr = np.column_stack([pose[:, 0:2], np.zeros(f)])
+    rr.send_columns(entity, _time(t), rr.Transform3D.columns(translation=tr, quaternion=quat), recording=rec)
+
+
+def log_impacts(rec: rr.RecordingStream, t: NDArray[np.float64], pos: NDArray[np.float64], bearing: NDArray[np.int64]
+                ) -> None:
+    """Impact markers: (m,) stamps, (m, 2) ball centres (table frame), (m,) 1-based bearings."""
+    if t.size == 0:
+        return
+    p3 = np.column_stack([pos, np.full(t.size, BALL_RADIUS)])
+    rr.log("world/table/impacts", rr.Points3D.from_fields(radii=[BALL_RADIUS * 1.8], colors=[IMPACT_COLOR],
+                                                          show_labels=True), static=True, recording=rec)
+    rr.send_columns("world/table/impacts", _time(t),
+                    rr.Points3D.columns(positions=p3[:, None, :], labels=[f"impact, bearing {b}" for b in bearing]),
+                    recording=rec)
