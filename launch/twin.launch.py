@@ -1,0 +1,33 @@
+"""ros2 launch ris_twin twin.launch.py [bag:=PATH] [rate:=1.0] [output:=DIR]: table source, twin, recorder.
+
+Parameters come from share/ris_twin/msg_config/params/{table_source,twin}.yaml; ``bag`` switches the
+source from simulation to replay, ``rate`` sets its speed (0 = as fast as the twin keeps up).
+"""
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+
+def generate_launch_description():
+    """The three nodes of the live twin."""
+    share = get_package_share_directory("ris_twin")
+    params = os.path.join(share, "msg_config", "params")
+    bag, rate, output = LaunchConfiguration("bag"), LaunchConfiguration("rate"), LaunchConfiguration("output")
+    return LaunchDescription([
+        DeclareLaunchArgument("bag", default_value="", description="MCAP bag to replay (empty: simulate)"),
+        DeclareLaunchArgument("rate", default_value="1.0", description="speed factor; 0 = as fast as possible"),
+        DeclareLaunchArgument("output", default_value="ris_bag", description="recorder output (dir or .mcap)"),
+        Node(package="ris_twin", executable="recorder", name="ris_recorder", output="screen",
+             parameters=[{"output": output}]),
+        Node(package="ris_twin", executable="twin", name="twin", output="screen",
+             parameters=[os.path.join(params, "twin.yaml")]),
+        Node(package="ris_twin", executable="table_source", name="table_source", output="screen",
+             parameters=[os.path.join(params, "table_source.yaml"),
+                         {"bag": bag, "rate": ParameterValue(rate, value_type=float),
+                          "wait_for_subscribers": 2}]),
+    ])
