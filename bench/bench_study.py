@@ -31,10 +31,14 @@ SAMPLE = [(50.0, 1, 0.12, 90.0), (50.0, 4, 0.24, 90.0), (50.0, 8, 0.36, 0.0)]
 
 
 def _sweep(motions, dt: float, scheduler: str = "local") -> tuple[pd.DataFrame, float]:  # type: ignore[no-untyped-def]
+    """Run the grid; prints the CPU seconds this process used (load-independent cost)."""
     with tempfile.TemporaryDirectory() as out:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = run_sweep(motions, *GRID, out, dt=dt, scheduler=scheduler, figures=False)
-        return res.results, time.perf_counter() - t
+        wall, cpu = time.perf_counter() - t, time.process_time() - c
+        print(f"  [{scheduler}, dt = {dt * 1e3:g} ms: {cpu:.1f} CPU s in this process, "
+              f"{cpu / wall:.2f} cores busy on average, load average now {os.getloadavg()[0]:.2f}]")
+        return res.results, wall
 
 
 def main() -> None:
