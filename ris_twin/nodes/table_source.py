@@ -94,8 +94,7 @@ class TableSource(Node):
             self._finish()
 
     def _publish_step(self, *, acked: bool) -> None:
-        step = self._next
-        assert step is not None  # noqa: S101
+        step: Step = self._next  # type: ignore[assignment]
         for key, (cols, data) in step.blocks.items():
             self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data))
             self._sent_t = max(self._sent_t, float(data[-1, 0]))

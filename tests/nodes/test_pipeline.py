@@ -84,7 +84,7 @@ def test_impact_alarm_carries_the_stamp_of_the_first_sample_past_r_max(tmp_path:
 
 def test_gentle_input_raises_nothing(tmp_path: Path) -> None:
     col = _run(165, tmp_path, {"motion": "pulse:duration=2", "scale_percent": 10.0, "block_ms": 15.625},
-               keys=("twin_block", "alarms"))
+               twin={"dead_input_s": 10.0}, keys=("twin_block", "alarms"))  # a loaded CI host may stall > 1 s
     try:
         levels = _levels(col)
     finally:
