@@ -35,6 +35,9 @@ class AlarmConfig:
         gap_factor: a stamp step above gap_factor x sample_dt is a gap (bridged by interpolation).
         max_gap_s: a gap longer than this is not bridged: the twin restarts from rest at the
             sample after it (health ERROR) (s).
+        overrun_min_s: an overrun is a block that took longer than its span or this, whichever is
+            larger (s). A block of a few samples has a fixed cost (~0.3-1 ms) larger than its span
+            without the twin falling behind; 20 ms is the latency budget (p99 target).
 
     Raises:
         TwinError: a value outside its range, naming the field.
@@ -48,6 +51,7 @@ class AlarmConfig:
     measured_spike_g: float = 0.6
     gap_factor: float = 1.5
     max_gap_s: float = 5.0
+    overrun_min_s: float = 0.02
 
     def __post_init__(self) -> None:
         c = "AlarmConfig"
@@ -57,6 +61,7 @@ class AlarmConfig:
         _positive(c, "clear_after_s", self.clear_after_s, upper=3600.0, zero_ok=True)
         _positive(c, "measured_spike_g", self.measured_spike_g, upper=1000.0)
         _positive(c, "max_gap_s", self.max_gap_s, upper=3600.0)
+        _positive(c, "overrun_min_s", self.overrun_min_s, upper=60.0, zero_ok=True)
         g = self.gap_factor
         if not (isinstance(g, (int, float)) and not isinstance(g, bool) and math.isfinite(g) and 1.0 < g <= 100.0):
             raise TwinError(f"{c}.gap_factor", g, "must be a finite number in (1, 100]")

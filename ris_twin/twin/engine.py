@@ -227,7 +227,7 @@ class TwinEngine:
                 events += self._measured.update(t, a_meas)
         elapsed = self._clock() - start
         span = k * self.cfg.sample_dt
-        if k and elapsed > span:
+        if k and elapsed > max(span, self.cfg.alarms.overrun_min_s):
             stamp = float(t[-1])
             issues.append(Issue(stamp, WARN, "overrun",
                                 f"integrator overrun: the block of {k} samples ({span:.4g} s) took {elapsed:.4g} s",

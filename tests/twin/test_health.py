@@ -188,3 +188,13 @@ def test_divergence_keeps_the_state(single, stream, monkeypatch) -> None:  # typ
     out = eng.process(table_block(t[100:150], a[100:150]))
     assert len(out) == 0 and np.array_equal(eng.state, before) and eng.t == t_before
     assert out.events[0].level == 2 and out.events[0].values["cause"] == "diverged"
+
+
+def test_a_short_block_is_judged_against_the_latency_budget(single, stream) -> None:  # type: ignore[no-untyped-def]
+    """One sample (0.24 ms at 4096 Hz) costing 5 ms is no overrun; 30 ms is (budget 20 ms)."""
+    t, a = stream
+    for cost, raised in ((0.005, False), (0.030, True)):
+        ticks = itertools.count(0.0, cost)
+        eng = TwinEngine(TwinConfig(single, DT), clock=lambda ticks=ticks: next(ticks))
+        events = eng.process(table_block(t[:1], a[:1])).events + eng.process(table_block(t[1:2], a[1:2])).events
+        assert any(e.values.get("cause") == "overrun" for e in events) is raised
