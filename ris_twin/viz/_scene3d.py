@@ -24,6 +24,7 @@ import numpy as np
 import rerun as rr
 
 from ris_twin.model import bearing_positions, cabinet_centres
+from ris_twin.viz._series import time_column
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -95,7 +96,7 @@ def log_geometry(rec: rr.RecordingStream, p: PlatformParams, *, measured: bool) 
 
 
 def _time(t: NDArray[np.float64]) -> list[rr.TimeColumn]:
-    return [rr.TimeColumn("time", duration=t)]
+    return [time_column(t)]
 
 
 def log_table_and_balls(rec: rr.RecordingStream, t: NDArray[np.float64], d: NDArray[np.float64],

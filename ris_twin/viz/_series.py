@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
     from ris_twin.viz.quantities import History
 
-__all__ = ["LIMITS_G", "log_loop", "log_series"]
+__all__ = ["LIMITS_G", "decimate", "log_loop", "log_series", "time_column"]
 
 LIMITS_G = (0.25, 0.30, 0.33)
 _TWIN, _MEAS = (70, 130, 220), (255, 170, 40)
@@ -31,25 +31,46 @@ def _style(rec: rr.RecordingStream, path: str, name: str, color: tuple[int, int,
     rr.log(path, rr.SeriesLines(colors=[color], names=[name], widths=[width]), static=True, recording=rec)
 
 
-def _send(rec: rr.RecordingStream, path: str, t: NDArray[np.float64], v: NDArray[np.float64]) -> int:
+def decimate(t: NDArray[np.float64], v: NDArray[np.float64], stride: int
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Peak-preserving decimation: of every ``stride`` consecutive samples keep the one of largest |v|
+    (so peaks, impacts and lip crossings survive); NaNs are dropped first."""
     ok = np.isfinite(v)
-    tt, vv = (t, v) if ok.all() else (t[ok], v[ok])
+    if not ok.all():
+        t, v = t[ok], v[ok]
+    if stride <= 1 or v.size < 2 * stride:
+        return t, v
+    m = v.size // stride * stride
+    w = np.abs(v[:m]).reshape(-1, stride)
+    idx = np.argmax(w, axis=1) + np.arange(0, m, stride)
+    if m < v.size:
+        idx = np.append(idx, m + int(np.argmax(np.abs(v[m:]))))
+    return t[idx], v[idx]
+
+
+def time_column(t: NDArray[np.float64]) -> rr.TimeColumn:
+    """Timeline ``time`` of stamps in s (sent as int64 ns: 20x faster than floats)."""
+    return rr.TimeColumn("time", duration=np.round(t * 1e9).astype(np.int64).view("timedelta64[ns]"))
+
+
+def _send(rec: rr.RecordingStream, path: str, t: NDArray[np.float64], v: NDArray[np.float64], stride: int = 1) -> int:
+    tt, vv = decimate(t, v, stride)
     if vv.size == 0:
         return 0
-    rr.send_columns(path, [rr.TimeColumn("time", duration=tt)], rr.Scalars.columns(scalars=vv), recording=rec)
+    rr.send_columns(path, [time_column(tt)], rr.Scalars.columns(scalars=vv), recording=rec)
     return int(vv.size)
 
 
 def _hline(rec: rr.RecordingStream, path: str, name: str, value: float, t0: float, t1: float,
            color: tuple[int, int, int]) -> None:
     rr.log(path, rr.SeriesLines(colors=[color], names=[name], widths=[1.0]), static=True, recording=rec)
-    rr.send_columns(path, [rr.TimeColumn("time", duration=[t0, t1])], rr.Scalars.columns(scalars=[value, value]),
+    rr.send_columns(path, [time_column(np.array([t0, t1]))], rr.Scalars.columns(scalars=[value, value]),
                     recording=rec)
 
 
 def log_series(rec: rr.RecordingStream, twin: History | None, meas: History | None, table_t: NDArray[np.float64],
                table_d: NDArray[np.float64], table_a: NDArray[np.float64], *, r_max: float, gravity: float,
-               impacts: tuple[NDArray[np.float64], NDArray[np.float64]]) -> dict[str, int]:
+               impacts: tuple[NDArray[np.float64], NDArray[np.float64]], stride: int = 1) -> dict[str, int]:
     """Log every series; returns entity path -> rows sent.
 
     Args:
@@ -58,13 +79,14 @@ def log_series(rec: rr.RecordingStream, twin: History | None, meas: History | No
             already in loading axes [long, trans] (m, m/s^2).
         r_max: bowl lip radius (m). gravity: g (m/s^2).
         impacts: (stamps (m,), |r| at them (m,)).
+        stride: peak-preserving decimation factor of the series (:func:`decimate`).
     """
     rows: dict[str, int] = {}
 
     def send(path: str, name: str, color: tuple[int, int, int], t: NDArray[np.float64], v: NDArray[np.float64],
              width: float = 1.5) -> None:
         _style(rec, path, name, color, width)
-        rows[path] = _send(rec, path, t, v)
+        rows[path] = _send(rec, path, t, v, stride)
 
     t_all = [x.t for x in (twin, meas) if x is not None] + [table_t]
     t0, t1 = float(min(x[0] for x in t_all if x.size)), float(max(x[-1] for x in t_all if x.size))
@@ -113,6 +135,6 @@ def log_loop(rec: rr.RecordingStream, hist: History, gravity: float, frames: NDA
     rr.log("loop/path", rr.LineStrips2D([path], colors=[(70, 130, 220)], radii=[0.08]), static=True, recording=rec)
     now = pts[frames][:, None, :]
     rr.log("loop/now", rr.Points2D.from_fields(radii=[0.8], colors=[(230, 40, 40)]), static=True, recording=rec)
-    rr.send_columns("loop/now", [rr.TimeColumn("time", duration=frame_t)], rr.Points2D.columns(positions=now),
+    rr.send_columns("loop/now", [time_column(frame_t)], rr.Points2D.columns(positions=now),
                     recording=rec)
     return {"loop/now": int(frames.size)}

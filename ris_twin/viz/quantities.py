@@ -56,8 +56,9 @@ def _table_acc(run: RunData, t: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.column_stack([np.interp(t, tt, tm.col("a_x")), np.interp(t, tt, tm.col("a_y"))])
 
 
-def twin_history(run: RunData, stride: int = 1) -> History | None:
-    """The twin's response from /ris/twin/block (every ``stride``-th sample), or None without it."""
+def twin_history(run: RunData, stride: int = 1, *, bearing_distances: bool = False) -> History | None:
+    """The twin's response from /ris/twin/block (every ``stride``-th sample), or None without it;
+    ``bearing_distances`` also computes |p_i| of eq 5.8 (``d_bearing``)."""
     tw = run.twin
     if tw is None or len(tw) == 0:
         return None
@@ -75,10 +76,12 @@ def twin_history(run: RunData, stride: int = 1) -> History | None:
                                                            if stride > 1 else _table_acc(run, t))
     i_a = c.index("a_1x")
     cab = data[:, i_a:i_a + 2 * p.n_cabinets].reshape(-1, p.n_cabinets, 2)
-    states = data[:, 1:1 + p.n_states]
-    pvec, _q, _r = bearing_kinematics(states, bearing_positions(p))
+    d_b = None
+    if bearing_distances:
+        pvec, _q, _r = bearing_kinematics(data[:, 1:1 + p.n_states], bearing_positions(p))
+        d_b = np.sqrt((pvec * pvec).sum(axis=2))
     return History(t, u @ e_l, u @ e_t, theta, acc @ e_l, acc @ e_t, u, r, np.sqrt((r * r).sum(axis=2)),
-                   np.sqrt((cab * cab).sum(axis=2)) / p.gravity, np.sqrt((pvec * pvec).sum(axis=2)))
+                   np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b)
 
 
 def measured_history(run: RunData, stride: int = 1, *, prefer_topic: bool = False) -> History | None:

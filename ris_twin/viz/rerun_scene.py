@@ -18,7 +18,7 @@ import rerun as rr
 
 from ris_twin.model import bearing_positions
 from ris_twin.viz import _scene3d as scene
-from ris_twin.viz._series import log_loop, log_series
+from ris_twin.viz._series import log_loop, log_series, time_column
 from ris_twin.viz.blueprint import default_blueprint
 from ris_twin.viz.errors import VizError
 from ris_twin.viz.quantities import measured_history, twin_history
@@ -108,7 +108,7 @@ def log_alarms(rec: rr.RecordingStream, run: RunData, extra: list[tuple[float, s
         rr.log("alarms", rr.TextLog("no alarms recorded", level="INFO"), static=True, recording=rec)
         return 0
     rows.sort(key=lambda r: r[0])
-    rr.send_columns("alarms", [rr.TimeColumn("time", duration=[r[0] for r in rows])],
+    rr.send_columns("alarms", [time_column(np.array([r[0] for r in rows]))],
                     rr.TextLog.columns(text=[r[2] for r in rows], level=[r[1] for r in rows]), recording=rec)
     return len(rows)
 
@@ -120,7 +120,7 @@ def _stride(rate: float, want: float | None) -> int:
 
 
 def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spawn: bool = False,
-               scene_rate_hz: float = 30.0, series_rate_hz: float | None = None, trail_s: float = 0.5) -> RrdReport:
+               scene_rate_hz: float = 30.0, series_rate_hz: float | None = 1024.0, trail_s: float = 0.5) -> RrdReport:
     """Convert a ris_twin bag into a Rerun recording.
 
     Args:
@@ -129,7 +129,8 @@ def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spaw
         rrd_path: output (default: the bag path with suffix ``.rrd``).
         spawn: also open the recording in a Rerun viewer (a detached ``rerun RUN.rrd``).
         scene_rate_hz: 3D frames per second of sample time (decimation of the 3D scene).
-        series_rate_hz: decimate the time series to about this rate (None: every sample).
+        series_rate_hz: decimate the time series to about this rate, keeping the largest |value|
+            of each window (None or 0: every sample).
         trail_s: length of the ball trails (s).
 
     Returns:
@@ -185,12 +186,10 @@ def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spaw
         rows["world/table/impacts"] = int(k.size)
     # series (decimated copies only when asked)
     e_l, e_t = run.axes
-    sl = slice(None, None, s_series)
-    tw_s = twin_history(run, s_series) if (twin is not None and s_series > 1) else twin
-    tda, taa = tm.data[sl, 1:3], tm.data[sl, 3:5]
-    rows |= log_series(rec, tw_s, meas, tm.data[sl, 0], np.column_stack([tda @ e_l, tda @ e_t]),
+    tda, taa = tm.data[:, 1:3], tm.data[:, 3:5]
+    rows |= log_series(rec, twin, meas, tm.data[:, 0], np.column_stack([tda @ e_l, tda @ e_t]),
                        np.column_stack([taa @ e_l, taa @ e_t]), r_max=p.bowl.r_max, gravity=p.gravity,
-                       impacts=(imp_t, imp_r))
+                       impacts=(imp_t, imp_r), stride=s_series)
     src = twin if twin is not None else meas
     if src is not None:
         fi = fidx if src is twin else np.arange(src.t.size)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from rosbags.typesys import Stores, get_typestore
 
 from ris_twin.errors import RisTwinError
 from ris_twin.io import BagError, decode_block, load_contract, open_bag
@@ -33,7 +34,7 @@ __all__ = ["Alarm", "Block", "RunData", "load_run"]
 log = logging.getLogger(__name__)
 
 _BLOCK_KEYS = ("table_motion", "string_pots", "platform_accel", "twin_block")
-_POSE_KEYS = ("measured_pose", "platform_pose")
+_POSE_KEYS = ("measured_pose",)
 LEVELS = ("OK", "WARN", "ERROR", "STALE")
 
 
@@ -87,7 +88,7 @@ class RunData:
         rate_hz: the DAQ rate (test_info, else from the table stamps).
         motion: the motion name of test_info ("" if unknown).
         blocks: contract key (table_motion, string_pots, platform_accel, twin_block) -> Block.
-        poses: contract key (measured_pose, platform_pose) -> (k, 4) [t, u_x, u_y, theta].
+        poses: contract key (measured_pose) -> (k, 4) [t, u_x, u_y, theta].
         alarms: transitions, in bag order.
         warnings: what went wrong while reading (a truncated file, a bad message).
     """
@@ -145,6 +146,24 @@ def _parse_info(text: str, source: str) -> tuple[dict[str, Any] | None, list[str
     return (doc if isinstance(doc, dict) else None), []
 
 
+def _alarm_transitions(msg: Any, last: dict[str, tuple[int, str]], alarms: list[Alarm]) -> None:
+    """Append the kinds of a DiagnosticArray whose level or (non-OK) message changed."""
+    for s in msg.status:
+        kind = s.name.rsplit("/", 1)[-1]
+        lv = _level(s.level)
+        if last.get(kind, (0, "OK"))[0] == lv and (lv == 0 or last[kind][1] == s.message):
+            continue
+        last[kind] = (lv, s.message)
+        kv = {v.key: v.value for v in s.values}
+        try:
+            t = float(kv.get("stamp") or "nan")
+        except ValueError:
+            t = math.nan
+        if not math.isfinite(t):
+            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        alarms.append(Alarm(t, kind, lv, s.message))
+
+
 def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[str, ...] = ("table_motion",)) -> RunData:
     """Read a bag into a :class:`RunData` in one pass.
 
@@ -174,10 +193,22 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
         reader = open_bag(path, strict=True)
     except BagError as exc:
         raise VizError("bag", src, str(exc), src) from None
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    types = {name: c.topic(k).type for name, k in names.items()}
+    prev_alarm = b""
     try:
-        for topic, _ns, msg in reader.read():
+        for topic, _ns, raw in reader.read(raw=True):  # decode only the topics used (one walk)
             key = names.get(topic)
             if key is None:
+                continue
+            if key == "alarms":  # the full status at 50 Hz: decode only when it changed (after the stamp)
+                if raw[12:] == prev_alarm:
+                    continue
+                prev_alarm = raw[12:]
+            try:
+                msg = ts.deserialize_cdr(raw, types[topic])
+            except Exception as exc:  # noqa: BLE001 - any decoder failure names the message
+                warnings.append(f"{topic}: undecodable message skipped ({exc})")
                 continue
             if key in _BLOCK_KEYS:
                 cc, a = decode_block(msg, source=f"{src} {topic}")
@@ -194,20 +225,7 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
             elif key == "test_info":
                 info_text = msg.data
             else:
-                for s in msg.status:
-                    kind = s.name.rsplit("/", 1)[-1]
-                    lv = _level(s.level)
-                    if last.get(kind, (0, "OK"))[0] == lv and (lv == 0 or last[kind][1] == s.message):
-                        continue
-                    last[kind] = (lv, s.message)
-                    kv = {v.key: v.value for v in s.values}
-                    try:
-                        t = float(kv.get("stamp") or "nan")
-                    except ValueError:
-                        t = math.nan
-                    if not math.isfinite(t):
-                        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                    alarms.append(Alarm(t, kind, lv, s.message))
+                _alarm_transitions(msg, last, alarms)
     except BagError as exc:
         warnings.append(f"bag read stopped early: {exc}")
         log.warning("%s: %s", src, exc)
@@ -232,8 +250,8 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
         raise VizError("/ris/test_info platform", info.get("platform") if info else None, str(exc), src) from None
     t = blocks["table_motion"].data[:, 0] if "table_motion" in blocks else np.zeros(0)
     rate = float(info.get("sample_rate_hz", 0.0)) if info else 0.0
-    if not rate > 0 and t.size > 1:
-        rate = float(1.0 / np.median(np.diff(t)))
+    if not rate > 0 and t.size > 1 and (dt := float(np.median(np.diff(t)))) > 0:
+        rate = 1.0 / dt
     return RunData(Path(path), topics, info, params, float(info.get("direction_deg", 90.0)) if info else 90.0,
                    rate, str(info.get("motion", "")) if info else "", blocks,
                    {k: np.asarray(v, dtype=np.float64).reshape(-1, 4) for k, v in poses.items()},
