@@ -106,28 +106,43 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The bundled default: pulse test and the VERTEQ-II-like record at 100 %, single cabinet, side-to-side."""
-    from ris_twin import simulation
+    """The main job on the bundled default, live: single cabinet, e = (0, 0.122) m, side-to-side,
+    VERTEQ-II-like record at 100 %, real time at 4096 Hz: table_source -> twin -> recorder, then the
+    Rerun recording and the analysis report of the log."""
     from ris_twin.model import load_preset
-    from ris_twin.motion import load_motion
-    from ris_twin.viz.figures import plot_run
+    from ris_twin.motion import verteq2
+    from ris_twin.nodes.live import run_live
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     params = load_preset("single")
-    print(f"ris_twin demo: single cabinet (N = 1, m = {params.cabinet_mass:g} kg, e = (0, 0.122) m), side-to-side\n")
-    for name, spec in (("pulse", "pulse:disp=0.15,vel=0.75"), ("verteq2", "verteq2")):
-        t0 = time.perf_counter()
-        res = simulation.run(params, load_motion(spec), direction_deg=90.0, scale_percent=100.0)
-        files = {"summary": out / f"{name}_summary.json", "trajectory": out / f"{name}_traj.csv",
-                 "figure": out / f"{name}.png"}
-        simulation.write_trajectory(files["trajectory"], res)
-        plot_run(res, files["figure"])
-        summary = simulation.summary_dict(res, solver="realtime", wall_time_s=time.perf_counter() - t0)
-        simulation.write_summary(files["summary"], summary)
-        _print_summary(summary, {k: str(v) for k, v in files.items()})
-        print()
-    print(f"outputs are in {out.resolve()}/")
+    print(f"ris_twin demo: single cabinet (N = 1, m = {params.cabinet_mass:g} kg, e = (0, 0.122) m), "
+          f"side-to-side, VERTEQ-II-like record at 100 %, {'real time' if args.rate == 1 else 'rate max'} "
+          f"at 4096 Hz with lab sensor noise\n", flush=True)
+    live = argparse.Namespace(replay=None, rate=args.rate, block_ms=15.625, out=str(out), sample_rate=4096.0,
+                              noise="lab", name="demo_verteq2_100pct_side-to-side", single_process=False,
+                              quiet=False)
+    code = run_live(live, params=params, motion=verteq2(), direction_deg=90.0, scale_percent=100.0, duration=None)
+    bag = out / f"{live.name}.mcap"
+    if code != 0 or not bag.is_file():
+        print(f"demo: the live run failed (exit {code})", file=sys.stderr)
+        return code or 1
+    outputs = {"MCAP log": str(bag)}
+    try:
+        from ris_twin.viz import analyze_bag, bag_to_rrd
+    except ImportError:  # the visualisation layer is optional for the demo
+        bag_to_rrd = analyze_bag = None  # type: ignore[assignment]
+    if bag_to_rrd is not None:
+        rrd = bag.with_suffix(".rrd")
+        bag_to_rrd(bag, rrd)
+        outputs["Rerun recording"] = f"{rrd}   (open it: rerun {rrd})"
+    if analyze_bag is not None:
+        report = analyze_bag(bag, out / "report", twin=True)
+        outputs["report"] = str(report)
+    print("\ndemo outputs:")
+    for k, v in outputs.items():
+        print(f"  {k}: {v}")
+    print(f"all under {out.resolve()}/")
     return 0
 
 
@@ -203,8 +218,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     br.add_argument("--out", help="output file (default SRC with .recovered.mcap)")
     b.set_defaults(func=cmd_bag)
 
-    d = sub.add_parser("demo", help="the bundled default end to end")
+    d = sub.add_parser("demo", help="the bundled default end to end (live, real time)")
     d.add_argument("--out", default="out", help="output folder (default out/)")
+    d.add_argument("--rate", type=float, default=1.0, help="1 = real time (default); 0 = as fast as possible")
     d.set_defaults(func=cmd_demo)
     return parser
 

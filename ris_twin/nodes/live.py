@@ -60,8 +60,21 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--block-ms", type=float, default=15.625, metavar="MS",
                    help="samples per published block as a duration (default 15.625 ms = 64 samples at 4096 Hz)")
     g.add_argument("--out", default="out", metavar="DIR", help="folder of the recorded bag (default out)")
+    g.add_argument("--sample-rate", type=float, default=4096.0, metavar="HZ",
+                   help="simulated DAQ rate = integration rate (default 4096 Hz, the thesis' DAQ)")
+    g.add_argument("--noise", choices=sorted(NOISE_LEVELS), default="none",
+                   help="sensor noise of a simulated test: none, or lab (LVDT 0.05 mm, string pots 0.2 mm, "
+                        "accelerometers 0.02 m/s^2 rms)")
+    g.add_argument("--name", help="run name (default: motion_scale_direction_timestamp)")
     g.add_argument("--single-process", action="store_true", help="run the three nodes in this process")
     g.add_argument("--quiet", action="store_true", help="print only the summary")
+
+
+NOISE_LEVELS = {
+    "none": {"lvdt_noise_m": 0.0, "string_pot_noise_m": 0.0, "accel_noise": 0.0},
+    # rms noise of the thesis' instruments as a lab would see them (typical data-sheet orders)
+    "lab": {"lvdt_noise_m": 5e-5, "string_pot_noise_m": 2e-4, "accel_noise": 0.02},
+}
 
 
 def _run_name(motion: GroundMotion | str, scale: float, deg: float, replay: str | None) -> str:
@@ -84,8 +97,10 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
         spec = f"file:{tmp / 'motion.csv'}"
     source = {**common, "rate": float(args.rate), "block_ms": float(args.block_ms), "motion": spec,
               "scale_percent": float(scale), "duration_s": float(duration or 0.0), "wait_for_subscribers": 2,
-              "bag": str(args.replay or "")}
-    return {"table_source": source, "twin": {**common, "from_test_info": True},
+              "bag": str(args.replay or ""), "sample_rate_hz": float(args.sample_rate),
+              **NOISE_LEVELS[args.noise]}
+    return {"table_source": source, "twin": {**common, "from_test_info": True,
+                                             "sample_rate_hz": float(args.sample_rate)},
             "ris_recorder": {"output": str(bag)}}
 
 
@@ -117,7 +132,7 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
     echo = (lambda _s: None) if args.quiet else _echo
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    name = _run_name(motion, scale_percent, direction_deg, args.replay)
+    name = args.name or _run_name(motion, scale_percent, direction_deg, args.replay)
     bag = out / f"{name}.mcap"
     with tempfile.TemporaryDirectory(prefix="ris_live_") as tmpd:
         tmp = Path(tmpd)
