@@ -27,6 +27,7 @@ from ris_twin.viz.run_data import load_run
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from ris_twin.viz.quantities import History
     from ris_twin.viz.run_data import RunData
 
 __all__ = ["RrdReport", "bag_to_rrd", "impacts_of", "log_alarms", "rerun_binary"]
@@ -119,6 +120,19 @@ def _stride(rate: float, want: float | None) -> int:
     return max(1, round(rate / want))
 
 
+def _loop_bounds(h: History | None, g: float) -> tuple[float, float, float, float] | None:
+    """Robust (99th percentile, padded) ranges of the loop: x = u_long [cm], y = a_long [% g]."""
+    if h is None:
+        return None
+    x, y = 100.0 * h.u_long, 100.0 * h.a_long / g
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    if x.size < 2 or y.size < 2:  # noqa: PLR2004
+        return None
+    xr = 1.15 * max(float(np.abs(x).max()), 1e-3)
+    yr = 1.3 * max(float(np.percentile(np.abs(y), 99.0)), 1e-3)
+    return (-xr, xr, -yr, yr)
+
+
 def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spawn: bool = False,
                scene_rate_hz: float = 30.0, series_rate_hz: float | None = 1024.0, trail_s: float = 0.5) -> RrdReport:
     """Convert a ris_twin bag into a Rerun recording.
@@ -156,7 +170,9 @@ def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spaw
         if ("string_pots" in run.blocks or "measured_pose" in run.poses) else None
     rec = rr.RecordingStream(APP_ID, recording_id=f"ris_twin:{Path(bag_path).name}")
     out.parent.mkdir(parents=True, exist_ok=True)
-    rec.save(out, default_blueprint=default_blueprint(p.n_cabinets, measured=meas is not None, twin=twin is not None))
+    rec.save(out, default_blueprint=default_blueprint(p.n_cabinets, measured=meas is not None, twin=twin is not None,
+                                                      loop_bounds=_loop_bounds(twin if twin is not None else meas,
+                                                                               p.gravity)))
     scene.log_geometry(rec, p, measured=meas is not None)
     rows: dict[str, int] = {}
     # 3D: frames at scene rate on the twin's stamps (else the table's)
