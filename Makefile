@@ -11,7 +11,7 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND := Agg
 OUT ?= out
 
-.PHONY: venv test demo bench clean contract verteq2
+.PHONY: venv test demo bench clean contract verteq2 bags
 
 venv: $(STAMP)
 
@@ -34,6 +34,14 @@ bench: $(STAMP)
 # Regenerate the shipped VERTEQ-II-like record (byte-identical for the same seed) and its figure.
 verteq2: $(STAMP)
 	$(PY) tools/make_verteq2.py --seed 2 --out ris_twin/data/verteq2_like.csv --plot docs/img/verteq2_spectrum.png
+
+# The two bundled recordings (bags/), each made by one live run of the pipeline (1024 Hz, lab noise).
+BAG_OPTS := --rate max --sample-rate 1024 --noise lab --preset single --out bags
+bags: $(STAMP)
+	$(VENV)/bin/ris-twin live --motion pulse:disp=0.15,vel=0.75 --direction front-to-back --duration 20 \
+	    --name pulse15_front-to-back $(BAG_OPTS)
+	$(VENV)/bin/ris-twin live --motion verteq2 --scale 100 --direction side-to-side \
+	    --name verteq2_100pct_side-to-side $(BAG_OPTS)
 
 contract: $(STAMP)
 	python3 ../shared/checks/contract.py
