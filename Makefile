@@ -11,7 +11,7 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND := Agg
 OUT ?= out
 
-.PHONY: venv test demo bench clean contract verteq2 bags
+.PHONY: venv test demo bench clean contract verteq2 bags screenshot
 
 venv: $(STAMP)
 
@@ -42,6 +42,12 @@ bags: $(STAMP)
 	    --name pulse15_front-to-back $(BAG_OPTS)
 	$(VENV)/bin/ris-twin live --motion verteq2 --scale 100 --direction side-to-side \
 	    --name verteq2_100pct_side-to-side $(BAG_OPTS)
+
+# Headless screenshot of the default Rerun view of the bundled VERTEQ-II-like bag (installs Xvfb/mesa if missing).
+screenshot: $(STAMP)
+	mkdir -p build
+	$(VENV)/bin/ris-twin view bags/verteq2_100pct_side-to-side.mcap -o build/verteq2_100pct_side-to-side.rrd
+	tools/screenshot.sh build/verteq2_100pct_side-to-side.rrd docs/img/screenshot.png
 
 contract: $(STAMP)
 	python3 ../shared/checks/contract.py

@@ -127,23 +127,23 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if code != 0 or not bag.is_file():
         print(f"demo: the live run failed (exit {code})", file=sys.stderr)
         return code or 1
-    outputs = {"MCAP log": str(bag)}
-    try:
-        from ris_twin.viz import analyze_bag, bag_to_rrd
-    except ImportError:  # the visualisation layer is optional for the demo
-        bag_to_rrd = analyze_bag = None  # type: ignore[assignment]
-    if bag_to_rrd is not None:
-        rrd = bag.with_suffix(".rrd")
-        bag_to_rrd(bag, rrd)
-        outputs["Rerun recording"] = f"{rrd}   (open it: rerun {rrd})"
-    if analyze_bag is not None:
-        report = analyze_bag(bag, out / "report", twin=True)
-        outputs["report"] = str(report)
+    from ris_twin.viz import add_analyze_arguments, add_view_arguments, run_analyze_cli, run_view_cli
+
+    rrd, report = bag.with_suffix(".rrd"), out / "report"
+    print("\nRerun recording of the log:", flush=True)
+    view = argparse.ArgumentParser(prog="ris-twin view")
+    add_view_arguments(view)
+    code = run_view_cli(view.parse_args([str(bag), "-o", str(rrd)]))
+    print("\nanalysis (measured vs predicted):", flush=True)
+    analyze = argparse.ArgumentParser(prog="ris-twin analyze")
+    add_analyze_arguments(analyze)
+    code = code or run_analyze_cli(analyze.parse_args([str(bag), "--twin", "--out", str(report)]))
     print("\ndemo outputs:")
-    for k, v in outputs.items():
-        print(f"  {k}: {v}")
+    print(f"  MCAP log          {bag}   (ros2 bag info / Foxglove / rerun {bag})")
+    print(f"  Rerun recording   {rrd}   (open it: rerun {rrd})")
+    print(f"  report            {report / 'report.md'}")
     print(f"all under {out.resolve()}/")
-    return 0
+    return code
 
 
 def cmd_bag(args: argparse.Namespace) -> int:
