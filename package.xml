@@ -17,12 +17,14 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
   <!-- Not in rosdep's base keys; installed with pip (requirements.txt) in a Jazzy workspace. -->
-  <!-- numba, mcap, mcap-ros2-support, rerun-sdk, pyrotd, dask -->
+  <!-- numba, mcap, mcap-ros2-support, rosbags, rerun-sdk, pyrotd, dask[distributed], pyarrow, tqdm -->
 
   <test_depend>python3-pytest</test_depend>
 
