@@ -8,7 +8,7 @@ from ris_twin.study.cli_calibrate import add_calibrate_arguments, read_record_cs
 from ris_twin.study.cli_sweep import add_sweep_arguments, run_sweep_cli
 from ris_twin.study.curves import performance_curves
 from ris_twin.study.errors import CalibrationError, StudyError
-from ris_twin.study.grid import Trial, build_trials, parse_cabinets, parse_ecc, parse_scales
+from ris_twin.study.grid import SWEEP_DT, Trial, build_trials, parse_cabinets, parse_ecc, parse_scales
 from ris_twin.study.inputs import load_motions, parse_directions
 from ris_twin.study.runner import RESULT_COLUMNS, classify, run_trials
 from ris_twin.study.sweep import SweepResult, run_sweep
@@ -17,5 +17,5 @@ __all__ = [
     "CalibrationResult", "FreeResponseRecord", "calibrate", "add_calibrate_arguments", "read_record_csv",
     "run_calibrate_cli", "write_preset", "add_sweep_arguments", "run_sweep_cli", "performance_curves", "CalibrationError", "StudyError", "Trial",
     "build_trials", "parse_cabinets", "parse_ecc", "parse_scales", "load_motions", "parse_directions",
-    "RESULT_COLUMNS", "classify", "run_trials", "SweepResult", "run_sweep",
+    "SWEEP_DT", "RESULT_COLUMNS", "classify", "run_trials", "SweepResult", "run_sweep",
 ]

@@ -6,12 +6,13 @@ import logging
 import sys
 
 from ris_twin.errors import RisTwinError
-from ris_twin.study.grid import (DEFAULT_CABINETS, DEFAULT_DIRECTIONS, DEFAULT_ECC, DEFAULT_SCALES, parse_cabinets,
-                                 parse_ecc, parse_scales)
+from ris_twin.study.grid import (DEFAULT_CABINETS, DEFAULT_DIRECTIONS, DEFAULT_ECC, DEFAULT_SCALES, SWEEP_DT,
+                                 parse_cabinets, parse_ecc, parse_scales)
 from ris_twin.study.inputs import load_motions, parse_directions
 from ris_twin.study.runner import parse_scheduler
 
 __all__ = ["add_sweep_arguments", "run_sweep_cli"]
+
 
 log = logging.getLogger(__name__)
 
@@ -26,7 +27,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     a("--directions", default=DEFAULT_DIRECTIONS, help="front-to-back,side-to-side or degrees")
     a("--scheduler", default="local", help="local | dask-local:N | tcp://HOST:PORT (default local)")
     a("--workers", type=int, default=None, help="threads for --scheduler local (default: all cores)")
-    a("--dt", type=float, default=1e-3, help="integration step in s (default 0.001)")
+    a("--dt", type=float, default=SWEEP_DT, help="integration step in s (default 0.002, see docs/study.md)")
     a("--out", required=True, help="results folder")
     return parser
 

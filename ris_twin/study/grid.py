@@ -14,13 +14,17 @@ from dataclasses import dataclass
 
 from ris_twin.study.errors import StudyError
 
-__all__ = ["Trial", "DEFAULT_SCALES", "DEFAULT_CABINETS", "DEFAULT_ECC", "DEFAULT_DIRECTIONS",
+__all__ = ["Trial", "DEFAULT_SCALES", "DEFAULT_CABINETS", "DEFAULT_ECC", "DEFAULT_DIRECTIONS", "SWEEP_DT",
            "parse_scales", "parse_cabinets", "parse_ecc", "build_trials"]
 
 DEFAULT_SCALES = "5:100:5"
 DEFAULT_CABINETS = "1,2,4,8"
 DEFAULT_ECC = "0,0.12,0.24,0.36"
 DEFAULT_DIRECTIONS = "front-to-back,side-to-side"
+SWEEP_DT = 2e-3
+"""Default sweep step (s). bench/bench_study.py checks it against 1 ms on the 640-trial study:
+pre-impact peaks agree to 2e-4 (d_max), 9e-4 (a_max), 1.8e-3 (theta_max) relative, and the
+impact/accel/ok status of all 640 trials is identical; it halves the study's wall time."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,7 +15,7 @@ from ris_twin.model import PlatformParams
 from ris_twin.motion import GroundMotion
 from ris_twin.study.curves import performance_curves
 from ris_twin.study.errors import StudyError
-from ris_twin.study.grid import build_trials
+from ris_twin.study.grid import SWEEP_DT, build_trials
 from ris_twin.study.runner import run_trials
 from ris_twin.study.store import PARTIAL_NAME, PartialLog, read_partial, write_results
 
@@ -47,7 +47,7 @@ class SweepResult:
 
 def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets: Sequence[int],
               eccs: Sequence[float], directions: Sequence[float], out_dir: str | Path, *,
-              base: PlatformParams | None = None, dt: float = 1e-3, scheduler: str = "local",
+              base: PlatformParams | None = None, dt: float = SWEEP_DT, scheduler: str = "local",
               workers: int | None = None, progress: Callable[[int, int], None] | None = None,
               figures: bool = True, dask_processes: bool = True) -> SweepResult:
     """Run the full factorial sweep into ``out_dir``, resuming from ``out_dir/partial.csv``.
@@ -57,7 +57,7 @@ def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets
         scales: scale factors (%); cabinets: N values; eccs: e_y (m); directions: degrees.
         out_dir: results folder (created).
         base: platform defaults (bowl, damping, mass), default the thesis' calibrated platform.
-        dt: integration step (s).
+        dt: integration step (s), default ``SWEEP_DT`` = 2 ms (verified against 1 ms, docs/study.md).
         scheduler: ``local``, ``dask-local:N`` or ``tcp://HOST:PORT``.
         progress: ``progress(done, total)`` after each finished trial (counting skipped ones).
 

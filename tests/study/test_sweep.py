@@ -43,6 +43,7 @@ def test_small_sweep_contract(sweep_parser: argparse.ArgumentParser, short_recor
     df = pd.read_csv(out / "results.csv")
     assert list(df.columns) == RESULT_COLUMNS and set(CONTRACT) <= set(df.columns)
     assert len(df) == 2 and df["scale"].tolist() == [40.0, 120.0]
+    assert (df["dt"] == 0.002).all()  # the sweep default step
     assert (df["n_cabinets"] == 2).all() and (df["ecc_m"] == 0.24).all() and (df["direction_deg"] == 90.0).all()
     assert df["d_max_m"].iloc[1] > df["d_max_m"].iloc[0] > 0
     assert df["theta_max_rad"].iloc[0] > 0  # eccentric, side-to-side: rotation
