@@ -60,6 +60,10 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
     except RisTwinError as exc:
         print(f"ris-twin sweep: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
+    except KeyboardInterrupt:
+        print(f"ris-twin sweep: interrupted; finished trials are in {args.out}/partial.csv, "  # noqa: T201
+              "rerun the same command to resume", file=sys.stderr)
+        return 130
     print(f"{len(res.results)} trials ({res.n_run} run, {res.n_skipped} resumed) in "  # noqa: T201
           f"{res.wall_time_s:.1f} s -> {args.out}/results.csv, results.parquet, {len(res.figures)} figures")
     print(res.curves.to_string(index=False))  # noqa: T201

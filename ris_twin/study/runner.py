@@ -126,11 +126,14 @@ def run_trials(base: PlatformParams, trials: Sequence[Trial], motions: Mapping[s
         return 0
     if kind == "local":
         n = workers or os.cpu_count() or 1
-        with ThreadPoolExecutor(max_workers=n) as pool:
+        pool = ThreadPoolExecutor(max_workers=n)
+        try:
             futs = [pool.submit(run_chunk, base, [t], *motions[t.motion]) for t in trials]
             for f in as_completed(futs):
                 for row in f.result():
                     on_row(row)
+        finally:  # on Ctrl-C: drop the queued trials, let the running ones end
+            pool.shutdown(wait=True, cancel_futures=True)
         return len(trials)
     chunks: dict[tuple[str, int, float, float], list[Trial]] = {}
     for t in trials:
