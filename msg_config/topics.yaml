@@ -11,7 +11,7 @@ frames:
   platform: platform
   platform_measured: platform_measured
 qos_profiles:
-  stream: {reliability: reliable, durability: volatile, depth: 200}
+  stream: {reliability: reliable, durability: volatile, depth: 1000}
   latched: {reliability: reliable, durability: transient_local, depth: 1}
   state: {reliability: reliable, durability: volatile, depth: 50}
 topics:

@@ -112,7 +112,8 @@ class TwinCore:
         idle = time.monotonic() - self.last_input_wall
         if self._aligner.pending and idle > HOLD_S:
             out = self._drain(expected, force=True)
-        if not self.ended and idle > dead_s and not (self._health and self._health.level == 2):  # noqa: PLR2004
+        already = self._health is not None and "no input" in self._health.message
+        if not self.ended and idle > dead_s and not already:  # another health error does not mask a dead source
             self._set_health(2, f"no input for {idle:.1f} s (> {dead_s:g} s): table source dead?",
                              {"idle_s": f"{idle:.3f}", "limit_s": f"{dead_s:g}"})
         return out

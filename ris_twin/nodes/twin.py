@@ -13,6 +13,7 @@ from std_msgs.msg import Float64MultiArray, String
 from ris_twin.io import BlockError, decode_block, fill_float64_multiarray, load_contract
 from ris_twin.nodes import _messages as m
 from ris_twin.nodes._align import SENSORS
+from ris_twin.nodes._coalesce import Coalescer
 from ris_twin.nodes._config import TWIN_PARAMS, TwinNodeConfig
 from ris_twin.nodes._params import declare, on_set
 from ris_twin.nodes._qos import qos_profile
@@ -33,6 +34,7 @@ class TwinNode(Node):
         self.cfg = TwinNodeConfig.from_values(declare(self, TWIN_PARAMS))
         self.add_on_set_parameters_callback(on_set(self, TwinNodeConfig.from_values, self._apply))
         self.core = TwinCore(self.cfg)
+        self.batch = Coalescer()
         self.pubs = {k: self.create_publisher(t, self.contract.topic(k).name, qos_profile(self.contract.topic(k)))
                      for k, t in OUTPUTS.items()}
         for key in INPUTS:
@@ -45,8 +47,7 @@ class TwinNode(Node):
         self._graph_checked = False
         self._dirty = False
         self._timer = self.create_timer(1.0 / self.cfg.output_rate_hz, self._tick)
-        self.get_logger().info(f"twin ready: preset {self.cfg.preset}, direction {self.cfg.direction}, "
-                               f"outputs at {self.cfg.output_rate_hz:g} Hz")
+        self.get_logger().info(f"twin ready: {self.cfg.preset}, {self.cfg.direction}, {self.cfg.output_rate_hz:g} Hz")
 
     def _apply(self, cfg: TwinNodeConfig) -> None:
         rate_changed = cfg.output_rate_hz != self.cfg.output_rate_hz
@@ -79,16 +80,18 @@ class TwinNode(Node):
         if key != "table_motion" and key not in self.expected:
             self.expected.append(key)
 
-    def _publish(self, outs: list) -> None:
-        for out in outs:
-            if len(out):
-                msg = fill_float64_multiarray(Float64MultiArray(), out.block_columns(), out.block_array())
-                self.pubs["twin_block"].publish(msg)
-                self._dirty = True
+    def _publish(self, outs: list, *, flush: bool = False) -> None:
+        ready = [self.batch.add(out) for out in outs]
+        if flush or self.core.new_events:
+            ready.append(self.batch.flush())
+        for batch in filter(None, ready):
+            self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), *batch))
+            self._dirty = True
         if self.core.new_events:
             self._publish_alarms()
 
     def _publish_end(self) -> None:
+        self._publish([], flush=True)
         self._tick()
         cols = self.core.columns()
         self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols)))))
@@ -108,7 +111,7 @@ class TwinNode(Node):
             self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status))
 
     def _tick(self) -> None:
-        self._publish(self.core.poll(self.expected, self.cfg.dead_input_s))
+        self._publish(self.core.poll(self.expected, self.cfg.dead_input_s), flush=True)
         out = self.core.latest
         if out is None or not self._dirty:
             if self.core.status and self.core.new_events:

@@ -77,9 +77,10 @@ class Collector:
         self.contract = load_contract()
         self.msgs: dict[str, list[Any]] = {k: [] for k in keys}
         self.lock = threading.Lock()
+        self.subs: dict[str, Any] = {}
         for key in keys:
             spec = self.contract.topic(key)
-            self.node.create_subscription(_msg_type(spec.type), spec.name, lambda m, k=key: self._on(k, m),
+            self.subs[key] = self.node.create_subscription(_msg_type(spec.type), spec.name, lambda m, k=key: self._on(k, m),
                                           qos_profile(spec, depth=1000 if spec.block else None))
         self.pubs = {k: self.node.create_publisher(_msg_type(self.contract.topic(k).type),
                                                    self.contract.topic(k).name,
@@ -121,6 +122,10 @@ class Collector:
                 return True
             time.sleep(0.02)
         return bool(cond())
+
+    def wait_matched(self, key: str, n: int = 1, timeout: float = 20.0) -> bool:
+        """Wait until our subscription of ``key`` is matched with ``n`` publishers (discovery done)."""
+        return self.wait(lambda: self.subs[key].get_publisher_count() >= n, timeout)
 
     def wait_subscribers(self, key: str, n: int, timeout: float = 10.0) -> bool:
         """Wait until ``n`` subscribers match our publisher of ``key``."""

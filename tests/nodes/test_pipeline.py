@@ -22,6 +22,9 @@ def _run(domain: int, tmp: Path, source: dict, twin: dict | None = None, keys=("
     src = None
     try:
         assert col.wait(lambda: col.node.count_subscribers("/ris/table/motion") >= 1, 20), "twin never subscribed"
+        for key in keys:  # the twin's outputs must reach us from the first sample on
+            if key not in ("table_motion", "string_pots", "platform_accel", "test_info"):
+                assert col.wait_matched(key), f"{key}: the twin's publisher never matched"
         src = start_node("table_source", domain, {"rate": 0.0, "wait_for_subscribers": 2, "direction": "side-to-side",
                                                   **source}, log=tmp / "src.log")
         assert col.wait(lambda: col.ended("twin_block"), timeout), (tmp / "twin.log").read_text()
