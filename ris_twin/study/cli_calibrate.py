@@ -2,8 +2,10 @@
 
 Record formats: CSV with a header holding ``t`` (s), ``d`` (table displacement, m) and ``u``
 (platform displacement relative to the table, m), optionally ``ag`` (table acceleration, m/s^2;
-used instead of differentiating ``d``). MCAP bags need ``ris_twin.io.open_bag`` (not available in
-this tree yet: the option raises a named error until it lands).
+used instead of differentiating ``d``); or an MCAP log of the live pipeline (the contract's
+/ris/table/motion and /ris/sensors/string_pots, /ris/test_info for the platform and direction): the
+platform displacement is the string pots' exact inverse (``ris_twin.sensors.measured_pose``), the
+table's the LVDT, the acceleration the table accelerometer, all along the loading direction.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from ris_twin.errors import RisTwinError
 from ris_twin.study.calibration import CalibrationResult, FreeResponseRecord, calibrate
 from ris_twin.study.errors import CalibrationError
 
-__all__ = ["add_calibrate_arguments", "run_calibrate_cli", "read_record_csv", "write_preset", "read_record"]
+__all__ = ["add_calibrate_arguments", "run_calibrate_cli", "read_record_csv", "write_preset", "read_record", "read_record_bag"]
 
 _REQUIRED = ("t", "d", "u")
 
@@ -68,13 +70,42 @@ def read_record(path: str | Path) -> FreeResponseRecord:
     if p.suffix.lower() == ".csv":
         return read_record_csv(p)
     if p.suffix.lower() == ".mcap":
-        from ris_twin import io as rio
-
-        if not hasattr(rio, "open_bag"):
-            raise CalibrationError("record", str(p), "MCAP input needs ris_twin.io.open_bag, which is not "
-                                   "available yet; export t,d,u columns to CSV")
-        raise CalibrationError("record", str(p), "MCAP pulse extraction is not implemented yet; use CSV")
+        return read_record_bag(p)
     raise CalibrationError("record", str(p), "suffix must be .csv (or .mcap)")
+
+
+def read_record_bag(path: str | Path) -> FreeResponseRecord:
+    """A pulse record from an MCAP log of the live pipeline (see :func:`read_bag`)."""
+    return read_bag(path)[0]
+
+
+def read_bag(path: str | Path) -> tuple[FreeResponseRecord, float]:
+    """A pulse record and its loading direction (deg) from an MCAP log of the live pipeline.
+
+    The bag is read with ``ris_twin.viz.run_data`` (the one reader of a recorded test; it belongs
+    with io and will move there).
+
+    Raises:
+        CalibrationError: the bag lacks the table motion or the string pots, or cannot be read.
+    """
+    from ris_twin.viz.run_data import load_run, measured_pose_of
+
+    try:
+        run = load_run(path, purpose="ris-twin calibrate")
+    except RisTwinError as exc:
+        raise CalibrationError("record", str(path), f"cannot be read: {exc}") from None
+    pose = measured_pose_of(run)
+    if "string_pots" not in run.blocks or pose is None:
+        raise CalibrationError("record", str(path), "has no /ris/sensors/string_pots: the platform displacement "
+                               f"is needed (topics there: {sorted(run.topics)})")
+    e_l, _ = run.axes
+    tm = run.table
+    t, (u, _theta) = pose[0], (pose[1][:, 0:2], pose[1][:, 2])
+    d = np.column_stack([tm.col("d_x"), tm.col("d_y")]) @ e_l
+    ag = np.column_stack([tm.col("a_x"), tm.col("a_y")]) @ e_l
+    if not np.array_equal(t, tm.data[:, 0]):
+        d, ag = np.interp(t, tm.data[:, 0], d), np.interp(t, tm.data[:, 0], ag)
+    return FreeResponseRecord(t - t[0], d, u @ e_l, ag, str(path)), run.direction_deg
 
 
 def write_preset(res: CalibrationResult, path: str | Path, name: str, record: str) -> Path:
@@ -112,7 +143,8 @@ def add_calibrate_arguments(parser: argparse.ArgumentParser) -> argparse.Argumen
     a = parser.add_argument
     a("record", help="pulse record: CSV with t,d,u[,ag] (m, m/s^2) or MCAP")
     a("--preset", default="single", help="platform preset the fit starts from (default single)")
-    a("--direction", default="front-to-back", help="pulse direction: front-to-back, side-to-side or degrees")
+    a("--direction", default=None,
+      help="pulse direction: front-to-back, side-to-side or degrees (default: the bag's, else front-to-back)")
     a("--x0", default=None, help="start values s,R,c (default: from the preset)")
     a("--cutoff-hz", type=float, default=20.0, help="low-pass before differentiating d (default 20 Hz)")
     a("--name", default="calibrated", help="preset name written into the YAML")
@@ -127,7 +159,9 @@ def run_calibrate_cli(args: argparse.Namespace) -> int:
 
     try:
         base = load_preset(args.preset)
-        deg = parse_direction(args.direction, "--direction")
+        bag = Path(args.record).suffix.lower() == ".mcap"
+        rec, bag_deg = read_bag(args.record) if bag else (read_record(args.record), 0.0)
+        deg = bag_deg if args.direction is None else parse_direction(args.direction, "--direction")
         x0 = None
         if args.x0:
             try:
@@ -136,7 +170,6 @@ def run_calibrate_cli(args: argparse.Namespace) -> int:
                 x0 = ()
             if len(x0) != 3:
                 raise CalibrationError("--x0", args.x0, "must be three numbers s,R,c")
-        rec = read_record(args.record)
         res = calibrate(rec, base, direction_deg=deg, x0=x0, cutoff_hz=args.cutoff_hz)  # type: ignore[arg-type]
         out = write_preset(res, args.out, args.name, args.record)
     except RisTwinError as exc:

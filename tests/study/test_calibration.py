@@ -73,7 +73,7 @@ def test_bad_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert run_calibrate_cli(parser.parse_args([str(bad), "--out", str(tmp_path / "o.yaml")])) == 2
     assert "line 7, column 'u'" in capsys.readouterr().err
     assert run_calibrate_cli(parser.parse_args([str(tmp_path / "r.mcap"), "--out", "o.yaml"])) == 2
-    assert "MCAP" in capsys.readouterr().err
+    assert "r.mcap" in (err := capsys.readouterr().err) and "cannot be read" in err
     with pytest.raises(CalibrationError, match="t = .*uniform"):
         FreeResponseRecord(np.r_[np.arange(150) * 0.01, 5.0], np.zeros(151), np.zeros(151))
     with pytest.raises(CalibrationError, match="--x0"):
