@@ -55,7 +55,8 @@ def main() -> int:
     subprocess.run(cmd, check=True)  # warm the on-disk caches
     whole = best_of(lambda: subprocess.run(cmd, check=True), n=3)
     print(f"whole `ris-twin simulate` of the 30-s record, N = 1: {whole:.2f} s (target < 1.5 s)")
-    for extra in sorted(HERE.glob("bench_*.py")):
+    # bench_pipeline.py (the live pipeline over 10 minutes of input, ~30 min) runs on its own
+    for extra in sorted(p for p in HERE.glob("bench_*.py") if p.name != "bench_pipeline.py"):
         print(f"\n--- {extra.name}")
         subprocess.run([sys.executable, str(extra)], check=False)
     return 0
