@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ris_twin.model import response
-from ris_twin.twin import AlarmConfig, InputBlock
+from ris_twin.twin import AlarmConfig, InputBlock, synthetic_test
 from ris_twin.twin.alarms import AccelerationAlarm, Latch
 
 from tests.twin.conftest import engine
@@ -145,3 +145,18 @@ def test_alarm_config_is_validated() -> None:
     with pytest.raises(TwinError, match=r"AlarmConfig.capacity_m = -1: must be"):
         AlarmConfig(capacity_m=-1)
     assert dataclasses.replace(AlarmConfig(), margin_fraction=0.9).margin_fraction == 0.9  # noqa: PLR2004
+
+
+@pytest.mark.parametrize("direction", [0.0, 90.0])
+def test_no_alarm_on_the_25_percent_record(single, direction) -> None:  # type: ignore[no-untyped-def]
+    """VERTEQ-II-like at 25 %, 4096 Hz with lab-level sensor noise: every status stays OK."""
+    from ris_twin.motion import verteq2
+    from ris_twin.sensors import SensorNoise
+
+    st = synthetic_test(single, verteq2().scaled(25.0), direction, rate_hz=4096.0,
+                        noise=SensorNoise(lvdt_std=5e-5, string_pot_std=2e-4, accel_std=0.02, seed=1))
+    eng = engine(st.twin_config())
+    raised = [e for b in st.blocks(64) for e in eng.process(b).events if e.level > 0]
+    assert raised == []
+    assert all(ev.level == 0 for ev in eng.status().values())
+    assert np.abs(st.truth.states[:, 6:]).max() > 0.03  # the balls went well into the cone
