@@ -86,7 +86,8 @@ def on_set(node: Node, build: Callable[[dict[str, Any]], T], apply: Callable[[T]
     """
 
     def callback(params: list[Parameter]) -> SetParametersResult:
-        values = {name: p.value for name, p in node.get_parameters_by_prefix("").items()}
+        # an empty array parameter reads back as None (NOT_SET): treat it as the empty list it was
+        values = {name: [] if p.value is None else p.value for name, p in node.get_parameters_by_prefix("").items()}
         values.update({p.name: [] if p.value is None else p.value for p in params})
         try:
             cfg = build(values)

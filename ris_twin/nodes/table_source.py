@@ -22,6 +22,11 @@ from ris_twin.nodes._params import declare, on_set
 from ris_twin.nodes._qos import qos_profile, stamp_from_seconds
 
 
+# rate 0 without a twin to pace against (DDS acks across processes wait for heartbeats): one step
+# per 2 ms, within what an rclpy subscriber takes (docs/nodes.md).
+NO_TWIN_STEP_S = 0.002
+
+
 class TableSource(Node):
     """Paces the feed's steps by their sample time (x ``rate``) or by the subscribers (``rate`` 0)."""
 
@@ -46,7 +51,7 @@ class TableSource(Node):
         self._steps, self._pass = self.feed.steps(), 0  # type: ignore[operator]
         self._next: Step | None = next(self._steps, None)
         self._anchor: tuple[float, float] | None = None
-        self._started, self._wait_start, self.n_steps = False, time.monotonic(), 0
+        self._started, self._wait_start, self.n_steps, self._last_step_wall = False, time.monotonic(), 0, -math.inf
         self.create_timer(0.001 if self.cfg.rate == 0 else 0.002, self._tick)
         src = self.cfg.bag or f"{self.cfg.motion} at {self.cfg.scale_percent:g} %, {self.cfg.direction}"
         self.get_logger().info(f"table source: {src}; streams {list(self.feed.keys)}, "
@@ -82,24 +87,26 @@ class TableSource(Node):
                 if self._next is None or (twin and self._sent_t - self._twin_t
                                           > self.cfg.max_blocks_ahead * self.feed.block_dt):
                     break
-                self._publish_step(acked=not twin)
+                if not twin and time.monotonic() - self._last_step_wall < NO_TWIN_STEP_S:
+                    break
+                self._publish_step(unpaced=not twin)
         else:
             now = time.monotonic()
             if self._anchor is None and self._next is not None:
                 self._anchor = (now, self._next.t)
             while self._next is not None and self._anchor is not None and \
                     self._next.t <= self._anchor[1] + (now - self._anchor[0]) * self.cfg.rate:
-                self._publish_step(acked=False)
+                self._publish_step(unpaced=False)
         if self._next is None:
             self._finish()
 
-    def _publish_step(self, *, acked: bool) -> None:
+    def _publish_step(self, *, unpaced: bool) -> None:
         step: Step = self._next  # type: ignore[assignment]
         for key, (cols, data) in step.blocks.items():
             self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data))
             self._sent_t = max(self._sent_t, float(data[-1, 0]))
-        if acked:
-            self.pubs["table_motion"].wait_for_all_acked(Duration(seconds=1.0))
+        if unpaced:
+            self._last_step_wall = time.monotonic()
         self.n_steps += 1
         if self.clock_pub is not None and time.monotonic() - self._clock_wall >= 0.01:  # noqa: PLR2004
             self._clock_wall = time.monotonic()
