@@ -156,6 +156,7 @@ def run_case(tmp: Path, domain: int, n: int, rate: float, motion_csv: Path, minu
         "lat_median_ms": 1e3 * float(np.median(lat)) if lat.size else float("nan"),
         "lat_p99_ms": 1e3 * float(np.percentile(lat, 99)) if lat.size else float("nan"),
         "late_blocks": int(np.sum(lat > block_s)) if lat.size else -1,
+        "over_budget": int(np.sum(lat > 0.020)) if lat.size else -1,
         **{f"cpu_{k}": v for k, v in cpu.items()},
     }
 
@@ -181,7 +182,8 @@ def main() -> int:
                 print(f"N = {r['N']}, rate {label}: {r['input_s']:.0f} s of 4096-Hz input in {r['wall_s']:.1f} s "
                       f"({r['speed_x']:.2f}x real time); input rows {r['in_rows']}/{r['samples']}, twin rows "
                       f"{r['out_rows']}; latency median {r['lat_median_ms']:.2f} ms, p99 {r['lat_p99_ms']:.2f} ms, "
-                      f"late blocks {r['late_blocks']}; recorder {r['recorded_msgs']} msgs "
+                      f"blocks later than one block period {r['late_blocks']}, later than 20 ms "
+                      f"{r['over_budget']} (of {r['in_blocks']}); recorder {r['recorded_msgs']} msgs "
                       f"({r['recorder_msg_s']:.0f} msg/s), table blocks {r['recorded_blocks']}/{r['in_blocks']}; "
                       "CPU " + ", ".join(f"{k[4:]} {100 * v:.0f} %" for k, v in r.items() if k.startswith("cpu_")),
                       flush=True)
