@@ -27,7 +27,7 @@ def test_shipped_contract_loads() -> None:
     assert t.type == BLOCK_TYPE
     assert t.columns == ("t", "d_x", "d_y", "a_x", "a_y")
     assert t.units is not None and len(t.units) == len(t.columns)
-    assert t.qos == QosSpec("reliable", "volatile", 200)
+    assert t.qos == QosSpec("reliable", "volatile", 1000)  # 1 s of 1-ms blocks
     assert t.frame == "table"
     assert c.topic("platform_pose").child_frame == "platform"
     assert c.topic("twin_block").dynamic_columns
