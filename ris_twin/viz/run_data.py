@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -164,6 +165,54 @@ def _alarm_transitions(msg: Any, last: dict[str, tuple[int, str]], alarms: list[
         alarms.append(Alarm(t, kind, lv, s.message))
 
 
+def _block_shape(raw: bytes) -> tuple[int, int] | None:
+    """(k, c) of a Float64MultiArray block from its CDR bytes, without decoding it; None if malformed.
+
+    CDR (little or big endian by the encapsulation header): layout.dim is a sequence of
+    (string label, uint32 size, uint32 stride); strings are uint32 length (with the NUL) + bytes,
+    and every uint32 is 4-aligned relative to the end of the 4-byte header.
+    """
+    if len(raw) < 12:  # noqa: PLR2004
+        return None
+    order = "<" if raw[1] == 1 else ">"
+    off = 4
+
+    def u32() -> int:
+        nonlocal off
+        off += (-(off - 4)) % 4
+        (v,) = struct.unpack_from(order + "I", raw, off)
+        off += 4
+        return int(v)
+
+    try:
+        if u32() != 2:  # noqa: PLR2004
+            return None
+        sizes = []
+        for _ in range(2):
+            n = u32()  # the label's length (not `off += u32()`: u32 moves `off` itself)
+            off += n
+            sizes.append(u32())
+            u32()  # stride
+        return sizes[0], sizes[1]
+    except struct.error:
+        return None
+
+
+def _count_rows(reader: Any, names: dict[str, str]) -> dict[str, tuple[int, int]]:
+    """First walk: rows and columns of every block topic (so the second walk fills preallocated arrays:
+    a long log then needs about the memory of its samples, not a list of parts plus their concatenation)."""
+    rows: dict[str, list[int]] = {}
+    try:
+        for topic, _ns, raw in reader.read(topics=list(names), raw=True):
+            shape = _block_shape(raw)
+            if shape is not None:
+                r = rows.setdefault(names[topic], [0, shape[1]])
+                r[0] += shape[0]
+    except BagError:
+        pass  # the second walk reports it
+    return {k: (v[0], v[1]) for k, v in rows.items()}
+
+
 def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[str, ...] = ("table_motion",)) -> RunData:
     """Read a bag into a :class:`RunData` in one pass.
 
@@ -195,6 +244,9 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
         raise VizError("bag", src, str(exc), src) from None
     ts = get_typestore(Stores.ROS2_JAZZY)
     types = {name: c.topic(k).type for name, k in names.items()}
+    shapes = _count_rows(reader, {c.topic(k).name: k for k in _BLOCK_KEYS})
+    buffers = {k: np.empty(shape) for k, shape in shapes.items()}
+    filled = dict.fromkeys(buffers, 0)
     prev_alarm = b""
     try:
         for topic, _ns, raw in reader.read(raw=True):  # decode only the topics used (one walk)
@@ -217,7 +269,13 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
                 elif cc != cols[key]:
                     warnings.append(f"{topic}: a block with columns {list(cc)} differs from {list(cols[key])}; skipped")
                     continue
-                parts.setdefault(key, []).append(a)
+                at = filled.get(key, 0)
+                buf = buffers.get(key)
+                if buf is None or buf.shape[1] != a.shape[1] or at + a.shape[0] > buf.shape[0]:
+                    parts.setdefault(key, []).append(a)  # not foreseen by the first walk (cannot happen)
+                else:
+                    buf[at:at + a.shape[0]] = a
+                    filled[key] = at + a.shape[0]
             elif key in _POSE_KEYS:
                 st, p = msg.header.stamp, msg.pose
                 poses.setdefault(key, []).append((st.sec + st.nanosec * 1e-9, p.position.x, p.position.y,
@@ -234,10 +292,13 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
         log.warning("%s: %s", src, exc)
     topics = {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
               for sc in reader.scans.values() for ch in sc.channels.values()}  # no second walk
+    for k, buf in buffers.items():  # the preallocated rows first, then anything unforeseen
+        if filled[k] or k in parts:
+            parts[k] = [buf[:filled[k]], *parts.get(k, [])]
     missing = [c.topic(k).name for k in need if k not in parts or not sum(len(x) for x in parts[k])]
     if missing:
         raise MissingTopicsError(missing, topics, src, purpose)
-    blocks = {k: Block(cols[k], np.concatenate(v, axis=0)) for k, v in parts.items() if v}
+    blocks = {k: Block(cols[k], v[0] if len(v) == 1 else np.concatenate(v, axis=0)) for k, v in parts.items() if v}
     for v in parts.values():
         v.clear()
     info, w = _parse_info(info_text, src) if info_text is not None else (None, [f"{src}: no /ris/test_info; "
