@@ -26,6 +26,7 @@ __all__ = [
     "moment_of_inertia",
     "damping_coefficients",
     "is_interior",
+    "bearing_cabinets",
 ]
 
 
@@ -77,6 +78,13 @@ def is_interior(p: PlatformParams) -> NDArray[np.bool_]:
     mask = np.ones(p.n_bearings, dtype=bool)
     mask[[0, 1, -2, -1]] = False
     return mask
+
+
+def bearing_cabinets(bearing: int, n_cabinets: int) -> tuple[int, ...]:
+    """The 1-based cabinets a 1-based ``bearing`` carries: its plank k = (bearing + 1) // 2 carries
+    cabinets k - 1 and k (one of them on the exterior planks)."""
+    plank = (bearing + 1) // 2
+    return tuple(j for j in (plank - 1, plank) if 1 <= j <= n_cabinets)
 
 
 def moment_of_inertia(p: PlatformParams) -> float:

@@ -79,7 +79,7 @@ def response(p: PlatformParams, t: NDArray[np.float64], states: NDArray[np.float
     if hit.size:
         k = int(hit[0])
         bearing = int(np.argmax(rn[k] - p.bowl.r_max)) + 1
-        cabinet = min((bearing + 1) // 2, p.n_cabinets)  # plank k carries cabinets k-1 and k
+        cabinet = geometry.bearing_cabinets(bearing, p.n_cabinets)[-1]
         impact_t, impact_b, impact_c = float(t[k]), bearing, cabinet
     else:
         impact_t = impact_b = impact_c = None

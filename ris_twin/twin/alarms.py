@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ris_twin.model.geometry import bearing_cabinets
 from ris_twin.twin.blocks import ALARM_KINDS, ERROR, OK, WARN, AlarmEvent
 
 if TYPE_CHECKING:
@@ -47,12 +48,6 @@ def _fmt(x: float) -> str:
 def initial_status() -> dict[str, AlarmEvent]:
     """OK for every kind, stamp NaN (no sample yet)."""
     return {k: AlarmEvent(k, OK, math.nan, "OK", {}) for k in ALARM_KINDS}
-
-
-def plank_cabinets(bearing: int, n_cabinets: int) -> tuple[int, ...]:
-    """1-based cabinets carried by the plank of 1-based ``bearing`` (plank k carries k-1 and k)."""
-    plank = (bearing + 1) // 2
-    return tuple(j for j in (plank - 1, plank) if 1 <= j <= n_cabinets)
 
 
 class Latch:
@@ -164,7 +159,7 @@ class ImpactAlarm(_ThresholdAlarm):
 
         def describe(j: int, stage: int) -> tuple[str, dict[str, str]]:
             b = int(np.argmax(r_norm[j])) + 1
-            cabs = plank_cabinets(b, self.n_cabinets)
+            cabs = bearing_cabinets(b, self.n_cabinets)
             values = {"bearing": str(b), "cabinet": str(cabs[-1]), "cabinets": ",".join(map(str, cabs)),
                       "r_m": _fmt(float(r_norm[j, b - 1])), "r_max_m": _fmt(self.r_max)}
             if stage:
@@ -192,7 +187,7 @@ class DisplacementMarginAlarm(_ThresholdAlarm):
 
         def describe(j: int, stage: int) -> tuple[str, dict[str, str]]:
             b = int(np.argmax(p_norm[j])) + 1
-            cabs = plank_cabinets(b, self.n_cabinets)
+            cabs = bearing_cabinets(b, self.n_cabinets)
             values = {"bearing": str(b), "cabinet": str(cabs[-1]), "cabinets": ",".join(map(str, cabs)),
                       "d_m": _fmt(float(p_norm[j, b - 1])), "limit_m": _fmt(self.limit),
                       "capacity_m": _fmt(self.capacity)}

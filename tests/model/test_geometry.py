@@ -59,3 +59,10 @@ def test_bearing_layout_and_weights(n):
         assert b[2] == pytest.approx(a[0] + a[2]) and b[3] == pytest.approx(a[1] + a[3])
     # the centre of the weights is the mass centre of the whole array
     assert b @ xi / n == pytest.approx(cabinet_centres(p).mean(axis=0))
+
+
+def test_bearing_cabinets_follow_the_plank_numbering():
+    from ris_twin.model.geometry import bearing_cabinets
+
+    assert [bearing_cabinets(b, 1) for b in range(1, 5)] == [(1,), (1,), (1,), (1,)]
+    assert [bearing_cabinets(b, 3) for b in range(1, 9)] == [(1,), (1,), (1, 2), (1, 2), (2, 3), (2, 3), (3,), (3,)]
