@@ -8,13 +8,15 @@ Entity tree (Z up, metres; ``world`` = strong floor)::
     world/table/balls                Points3D per frame: ball centres xi_i + r_i (table frame)
     world/table/trails               Points3D per frame: the last ``trail_s`` of ball positions
     world/table/impacts              Points3D at each impact: the ball that passed the lip
+    world/table/orbits               static LineStrips3D: the whole path of every ball (any time cursor)
+    world/table/platform_peak        static Transform3D + wireframe boxes: the platform at its largest |u|
     world/table/platform             Transform3D: the twin's (u_x, u_y, theta)
     world/table/platform/frame       static Boxes3D: the top frame
     world/table/platform/cabinets    static Boxes3D: N cabinets, W x D x H at their centres
     world/table/platform_measured    Transform3D: the measured pose (string pots), same geometry
                                      drawn as a wireframe ghost
 
-Per-frame data are decimated to ``scene_rate_hz`` and sent columnar (one ``send_columns`` per entity).
+Per-frame data are decimated to ``scene_rate_hz`` and sent columnar (``send_columns``), window by window.
 """
 from __future__ import annotations
 
@@ -31,7 +33,7 @@ if TYPE_CHECKING:
 
     from ris_twin.model import PlatformParams
 
-__all__ = ["CABINET_HEIGHT", "log_geometry", "log_impacts", "log_platform", "log_table_and_balls"]
+__all__ = ["CABINET_HEIGHT", "TableAndBalls", "log_geometry", "log_impacts", "log_orbits", "log_peak_pose", "log_platform"]
 
 CABINET_HEIGHT = 2.026
 """Cabinet height H (m), thesis Ch. 2 (W 0.70 x D 1.20 x H 2.026 m)."""
@@ -46,6 +48,8 @@ TABLE_COLOR = (95, 95, 95)
 BOWL_COLOR = (40, 200, 120)
 BALL_COLOR = (230, 230, 240)
 IMPACT_COLOR = (230, 40, 40)
+ORBIT_COLOR = (120, 200, 255)
+PEAK_COLOR = (235, 60, 60)
 
 
 def _circle(c: NDArray[np.float64], r: float, n: int = 48) -> NDArray[np.float64]:
@@ -99,30 +103,75 @@ def _time(t: NDArray[np.float64]) -> list[rr.TimeColumn]:
     return [time_column(t)]
 
 
-def log_table_and_balls(rec: rr.RecordingStream, t: NDArray[np.float64], d: NDArray[np.float64],
-                        balls: NDArray[np.float64] | None, trail: int) -> None:
-    """Table translation (F,) frames and ball centres (F, n, 2) in the table frame, with trails.
+class TableAndBalls:
+    """Table translation and ball centres (with trails), sent window by window.
 
-    Args:
-        t: (F,) frame stamps (s). d: (F, 2) table displacement (m). balls: (F, n, 2) or None.
-        trail: frames of trail behind each ball (0: none).
+    The trail of a frame is the ``trail`` frames before it (the first frame repeated at the start),
+    carried across windows, so the rows do not depend on where the windows fall.
     """
-    f = t.shape[0]
-    tr = np.column_stack([d, np.zeros(f)])
-    rr.send_columns("world/table", _time(t), rr.Transform3D.columns(translation=tr), recording=rec)
-    if balls is None:
-        return
-    n = balls.shape[1]
-    pos = np.concatenate([balls, np.full((f, n, 1), BALL_RADIUS)], axis=2)
-    rr.log("world/table/balls", rr.Points3D.from_fields(radii=[BALL_RADIUS], colors=[BALL_COLOR]), static=True,
-           recording=rec)
-    rr.send_columns("world/table/balls", _time(t), rr.Points3D.columns(positions=pos), recording=rec)
-    if trail > 0:
-        idx = np.maximum(np.arange(f)[:, None] - np.arange(1, trail + 1)[None, :], 0)  # (F, K)
-        tp = pos[idx].reshape(f, trail * n, 3)
-        rr.log("world/table/trails", rr.Points3D.from_fields(radii=[0.006], colors=[(120, 200, 255)]), static=True,
-               recording=rec)
+
+    def __init__(self, rec: rr.RecordingStream, trail: int) -> None:
+        self.rec, self.trail = rec, max(0, int(trail))
+        self._carry: NDArray[np.float64] | None = None  # the last `trail` frames (k <= trail, n, 3)
+        self.frames = 0
+
+    def add(self, t: NDArray[np.float64], d: NDArray[np.float64], balls: NDArray[np.float64] | None) -> None:
+        """(F,) frame stamps (s), (F, 2) table displacement (m), (F, n, 2) ball centres or None."""
+        f = t.shape[0]
+        if f == 0:
+            return
+        rec = self.rec
+        tr = np.column_stack([d, np.zeros(f)])
+        rr.send_columns("world/table", _time(t), rr.Transform3D.columns(translation=tr), recording=rec)
+        first = self.frames == 0
+        self.frames += f
+        if balls is None:
+            return
+        n = balls.shape[1]
+        pos = np.concatenate([balls, np.full((f, n, 1), BALL_RADIUS)], axis=2)
+        if first:
+            rr.log("world/table/balls", rr.Points3D.from_fields(radii=[BALL_RADIUS], colors=[BALL_COLOR]), static=True,
+                   recording=rec)
+        rr.send_columns("world/table/balls", _time(t), rr.Points3D.columns(positions=pos), recording=rec)
+        if self.trail == 0:
+            return
+        hist = pos if self._carry is None else np.concatenate([self._carry, pos])
+        k0 = hist.shape[0] - f  # frames carried before this window
+        idx = np.maximum(k0 + np.arange(f)[:, None] - np.arange(1, self.trail + 1)[None, :], 0)  # (F, K)
+        tp = hist[idx].reshape(f, self.trail * n, 3)
+        if first:
+            rr.log("world/table/trails", rr.Points3D.from_fields(radii=[0.006], colors=[(120, 200, 255)]), static=True,
+                   recording=rec)
         rr.send_columns("world/table/trails", _time(t), rr.Points3D.columns(positions=tp), recording=rec)
+        self._carry = hist[-self.trail:].copy()
+
+
+def log_orbits(rec: rr.RecordingStream, paths: NDArray[np.float64]) -> None:
+    """The whole path of every ball (static, visible at any time cursor): ``paths`` (F, n, 2) ball
+    centres in the table frame at the scene frames."""
+    if paths.shape[0] < 2:  # noqa: PLR2004
+        return
+    n = paths.shape[1]
+    strips = [np.column_stack([paths[:, i, :], np.full(paths.shape[0], 0.004)]) for i in range(n)]
+    rr.log("world/table/orbits", rr.LineStrips3D(strips, colors=[ORBIT_COLOR], radii=[0.0015],
+                                                 labels=[f"path of ball {i + 1}" for i in range(n)], show_labels=False),
+           static=True, recording=rec)
+
+
+def log_peak_pose(rec: rr.RecordingStream, p: PlatformParams, pose: NDArray[np.float64], label: str) -> None:
+    """A red wireframe of the platform at its largest displacement (static): ``pose`` [u_x, u_y, theta]."""
+    fh, fc, ch, cc = _platform_boxes(p)
+    half = float(pose[2]) / 2.0
+    rr.log("world/table/platform_peak", rr.Transform3D(translation=[float(pose[0]), float(pose[1]), 0.0],
+                                                       quaternion=[0.0, 0.0, np.sin(half), np.cos(half)]),
+           static=True, recording=rec)
+    rr.log("world/table/platform_peak/frame", rr.Boxes3D(half_sizes=fh, centers=fc, colors=[PEAK_COLOR], radii=[0.004],
+                                                         fill_mode=rr.components.FillMode.MajorWireframe,
+                                                         labels=[label], show_labels=True),
+           static=True, recording=rec)
+    rr.log("world/table/platform_peak/cabinets", rr.Boxes3D(half_sizes=ch, centers=cc, colors=[PEAK_COLOR], radii=[0.003],
+                                                            fill_mode=rr.components.FillMode.MajorWireframe),
+           static=True, recording=rec)
 
 
 def log_platform(rec: rr.RecordingStream, entity: str, t: NDArray[np.float64], pose: NDArray[np.float64]) -> None:

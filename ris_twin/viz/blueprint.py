@@ -2,20 +2,35 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
+from rerun.encodings import AbsoluteTimeRange
 
 __all__ = ["default_blueprint"]
 
 
+def _time_panel(focus: tuple[float, float] | None) -> rrb.TimePanel:
+    if focus is None:
+        return rrb.TimePanel(state="collapsed", timeline="time")
+    lo, hi = (round(x * 1e9) for x in focus)
+    return rrb.TimePanel(state="collapsed", timeline="time", time_selection=AbsoluteTimeRange(min=lo, max=hi))
+
+
 def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = True,
-                      loop_bounds: tuple[float, float, float, float] | None = None) -> rrb.Blueprint:
+                      loop_bounds: tuple[float, float, float, float] | None = None,
+                      focus: tuple[float, float] | None = None) -> rrb.Blueprint:
     """3D scene large on the left, time series stacked on the right, alarms and the loop below.
 
     Args:
         n_cabinets: N (only sets the 3D eye distance: the platform is ~N x 0.75 m wide).
         measured: the run has a measured platform (adds the measured series to the plots' titles).
         twin: the run has the twin's samples (ball radii and cabinet accelerations views).
-        loop_bounds: (x_min, x_max, y_min, y_max) of the loop view (cm, % g), e.g. robust ranges
-            so that impact spikes do not flatten the loop; None lets the viewer fit everything.
+        loop_bounds: (x_min, x_max, y_min, y_max) of the loop view in its logged units (mm, -% g),
+            e.g. robust ranges so that impact spikes do not flatten the loop; None lets the viewer
+            fit everything.
+        focus: (t0, t1) sample time (s) to mark in the time panel (a time selection: the seconds
+            around the first impact or the peak). Rerun 0.41 has no blueprint field for the time
+            cursor, and a looping selection does not move the cursor into it (tried), so the viewer
+            still opens playing from the start; the static ball paths and peak pose of the 3D view
+            show the response at any cursor. None: no selection.
 
     Returns:
         The blueprint (pass to ``RecordingStream.save(default_blueprint=...)``/``send_blueprint``).
@@ -41,7 +56,7 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
     ]
     bottom = rrb.Horizontal(
         rrb.TextLogView(origin="alarms", name="Alarms"),
-        rrb.Spatial2DView(origin="loop", name="a_long [% g] vs u_long [cm]",
+        rrb.Spatial2DView(origin="loop", name="Loop: a_long [% g] (up) vs u_long [mm]; red: a ball past the lip",
                           visual_bounds=None if loop_bounds is None else
                           rrb.VisualBounds2D(x_range=loop_bounds[:2], y_range=loop_bounds[2:])),
         column_shares=[3, 2],
@@ -52,7 +67,7 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
             bottom,
             row_shares=[3, 1],
         ),
-        rrb.TimePanel(state="collapsed", timeline="time"),
+        _time_panel(focus),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         collapse_panels=False,

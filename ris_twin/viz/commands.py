@@ -24,6 +24,8 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene-rate", type=float, default=30.0, help="3D frames per second of test time (default 30)")
     parser.add_argument("--series-rate", type=float, default=1024.0,
                         help="peak-preserving decimation of the time series to about this rate [Hz]; 0 = every sample (default 1024)")
+    parser.add_argument("--window", type=float, default=20.0,
+                        help="seconds of test time read and logged at once: memory is one window, not the log (default 20)")
 
 
 def add_analyze_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,7 +56,7 @@ def run_view_cli(args: argparse.Namespace) -> int:
 
     try:
         rep = bag_to_rrd(args.bag, args.output, spawn=args.spawn, scene_rate_hz=args.scene_rate,
-                         series_rate_hz=args.series_rate)
+                         series_rate_hz=args.series_rate, window_s=args.window)
     except RisTwinError as exc:
         return _fail(exc)
     for w in rep.warnings:

@@ -84,10 +84,11 @@ def twin_history(run: RunData, stride: int = 1, *, bearing_distances: bool = Fal
                    np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b)
 
 
-def measured_history(run: RunData, stride: int = 1, *, prefer_topic: bool = False) -> History | None:
+def measured_history(run: RunData, stride: int = 1, *, prefer_topic: bool = False, start: int = 0) -> History | None:
     """The measured platform: pose from the string pots (or /ris/measured/pose), acceleration from the
-    two platform accelerometers (Ch. 2.3 average, platform axes ~ loading axes for small theta)."""
-    mp = measured_pose_of(run, stride, prefer_topic=prefer_topic)
+    two platform accelerometers (Ch. 2.3 average, platform axes ~ loading axes for small theta);
+    ``stride``/``start`` as in :func:`ris_twin.viz.run_data.measured_pose_of`."""
+    mp = measured_pose_of(run, stride, prefer_topic=prefer_topic, start=start)
     if mp is None:
         return None
     t, pose = mp

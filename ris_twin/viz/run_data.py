@@ -1,9 +1,15 @@
-"""A recorded run, read from a bag in ONE pass: the test, the DAQ streams, the twin's samples, alarms.
+"""A recorded run read from a bag: the test, the DAQ streams, the twin's samples, the alarms.
 
-Every topic is read in the same linear walk over the file (a walk per topic would decompress the
-file once per topic). Sample blocks are kept as their numpy parts and concatenated once per topic,
-so memory is about the size of the data (plus one copy during the concatenation); the 50 Hz
-poses are copied into arrays as they come; of the alarms only the transitions are kept.
+Two linear walks over the file, every topic in the same walk (a walk per topic would decompress the
+file once per topic). The first (:func:`scan_run`) decodes nothing but test_info: it reads the
+shape and the first/last stamp of every sample block from its raw CDR bytes. The second decodes
+only the topics used; the 50 Hz /ris/twin/alarms (the full status at every tick) only when its
+bytes change, and of the alarms only the transitions are kept.
+
+- :func:`load_run` (the analysis) fills one preallocated array per stream: memory is the samples.
+- :class:`RunStream` (the Rerun conversion) yields consecutive windows of sample time: memory is
+  one window, whatever the length of the log.
+
 A truncated or damaged bag yields what is readable, with the reader's message in ``warnings``.
 """
 from __future__ import annotations
@@ -12,7 +18,7 @@ import json
 import logging
 import math
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,11 +32,13 @@ from ris_twin.model.params import params_from_dict
 from ris_twin.viz.errors import MissingTopicsError, VizError
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+
     from numpy.typing import NDArray
 
     from ris_twin.model import PlatformParams
 
-__all__ = ["Alarm", "Block", "RunData", "load_run"]
+__all__ = ["Alarm", "Block", "RunData", "RunScan", "RunStream", "load_run", "scan_run"]
 
 log = logging.getLogger(__name__)
 
@@ -165,12 +173,14 @@ def _alarm_transitions(msg: Any, last: dict[str, tuple[int, str]], alarms: list[
         alarms.append(Alarm(t, kind, lv, s.message))
 
 
-def _block_shape(raw: bytes) -> tuple[int, int] | None:
-    """(k, c) of a Float64MultiArray block from its CDR bytes, without decoding it; None if malformed.
+def _block_head(raw: bytes) -> tuple[int, int, float, float] | None:
+    """(k, c, first stamp, last stamp) of a Float64MultiArray block from its CDR bytes, without
+    decoding it (the stamps are NaN for an empty block); None if malformed.
 
     CDR (little or big endian by the encapsulation header): layout.dim is a sequence of
-    (string label, uint32 size, uint32 stride); strings are uint32 length (with the NUL) + bytes,
-    and every uint32 is 4-aligned relative to the end of the 4-byte header.
+    (string label, uint32 size, uint32 stride), then uint32 data_offset and the float64 sequence
+    (uint32 length, then the values 8-aligned); strings are uint32 length (with the NUL) + bytes;
+    alignment is relative to the end of the 4-byte header.
     """
     if len(raw) < 12:  # noqa: PLR2004
         return None
@@ -193,60 +203,120 @@ def _block_shape(raw: bytes) -> tuple[int, int] | None:
             off += n
             sizes.append(u32())
             u32()  # stride
-        return sizes[0], sizes[1]
+        k, c = sizes
+        u32()  # data_offset
+        if u32() < k * c or k == 0 or c == 0:
+            return (k, c, math.nan, math.nan) if k * c == 0 else None
+        off += (-(off - 4)) % 8
+        (t0,) = struct.unpack_from(order + "d", raw, off)
+        (t1,) = struct.unpack_from(order + "d", raw, off + 8 * (k - 1) * c)
+        return k, c, float(t0), float(t1)
     except struct.error:
         return None
 
 
-def _count_rows(reader: Any, names: dict[str, str]) -> dict[str, tuple[int, int]]:
-    """First walk: rows and columns of every block topic (so the second walk fills preallocated arrays:
-    a long log then needs about the memory of its samples, not a list of parts plus their concatenation)."""
+def _block_shape(raw: bytes) -> tuple[int, int] | None:
+    """(k, c) of a Float64MultiArray block from its CDR bytes (:func:`_block_head`); None if malformed."""
+    head = _block_head(raw)
+    return None if head is None else head[:2]
+
+
+def _header_stamp(raw: bytes) -> float:
+    """The header stamp (s) of a message that starts with std_msgs/Header, from its CDR bytes."""
+    if len(raw) < 12:  # noqa: PLR2004
+        return math.nan
+    sec, nsec = struct.unpack_from(("<" if raw[1] == 1 else ">") + "iI", raw, 4)
+    return sec + nsec * 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class RunScan:
+    """What the first walk over a bag learns from the raw bytes, decoding nothing but test_info.
+
+    Attributes:
+        topics: name -> ROS type of every topic of the bag.
+        shapes: block key -> (rows, columns) summed over its blocks.
+        first, last: stamped key (blocks and measured_pose) -> first / last sample stamp (s).
+        info_text: the /ris/test_info JSON text (the last one), or None.
+        warnings: what went wrong while walking.
+    """
+
+    topics: dict[str, str]
+    shapes: dict[str, tuple[int, int]]
+    first: dict[str, float]
+    last: dict[str, float]
+    info_text: str | None
+    warnings: tuple[str, ...] = ()
+
+
+def _scan_walk(reader: Any, names: dict[str, str], ts: Any) -> RunScan:
     rows: dict[str, list[int]] = {}
+    first: dict[str, float] = {}
+    last: dict[str, float] = {}
+    info: str | None = None
+    warn: list[str] = []
     try:
-        for topic, _ns, raw in reader.read(topics=list(names), raw=True):
-            shape = _block_shape(raw)
-            if shape is not None:
-                r = rows.setdefault(names[topic], [0, shape[1]])
-                r[0] += shape[0]
-    except BagError:
-        pass  # the second walk reports it
-    return {k: (v[0], v[1]) for k, v in rows.items()}
+        for topic, _ns, raw in reader.read(raw=True):  # all topics: read(topics=) would walk once more to check them
+            key = names.get(topic)
+            if key is None:
+                continue
+            if key == "test_info":
+                try:
+                    info = ts.deserialize_cdr(raw, "std_msgs/msg/String").data
+                except Exception:  # noqa: BLE001, S112 - the second walk reports undecodable messages
+                    continue
+                continue
+            if key in _POSE_KEYS:
+                t0 = t1 = _header_stamp(raw)
+            else:
+                head = _block_head(raw)
+                if head is None:
+                    continue
+                r = rows.setdefault(key, [0, head[1]])
+                r[0] += head[0]
+                t0, t1 = head[2], head[3]
+            if math.isfinite(t0):
+                first[key] = min(first.get(key, t0), t0)
+            if math.isfinite(t1):
+                last[key] = max(last.get(key, t1), t1)
+    except BagError as exc:
+        warn.append(f"bag read stopped early: {exc}")
+    topics = {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
+              for sc in reader.scans.values() for ch in sc.channels.values()}
+    return RunScan(topics, {k: (v[0], v[1]) for k, v in rows.items()}, first, last, info, tuple(warn))
 
 
-def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[str, ...] = ("table_motion",)) -> RunData:
-    """Read a bag into a :class:`RunData` in one pass.
+def _names() -> dict[str, str]:
+    c = load_contract()
+    return {c.topic(k).name: k for k in (*_BLOCK_KEYS, *_POSE_KEYS, "test_info", "alarms")}
 
-    Args:
-        path: a .mcap file or a rosbag2 bag directory.
-        purpose: named in the missing-topic error.
-        need: contract keys that must be present (their topic names are listed when missing).
 
-    Returns:
-        The run; a truncated bag gives the samples up to the cut and a warning.
+def _open(path: str | Path) -> Any:
+    try:
+        return open_bag(path, strict=True)
+    except BagError as exc:
+        raise VizError("bag", str(path), str(exc), str(path)) from None
+
+
+def scan_run(path: str | Path) -> RunScan:
+    """The first walk alone (block shapes, stamp ranges, test_info, topics) of a bag.
 
     Raises:
-        MissingTopicsError: a needed topic is absent (the message lists what the bag holds).
-        VizError: no such bag, or an unusable test_info.
+        VizError: no such bag.
     """
+    return _scan_walk(_open(path), _names(), get_typestore(Stores.ROS2_JAZZY))
+
+
+def _decoded(reader: Any, names: dict[str, str], ts: Any, src: str, alarms: list[Alarm], warnings: list[str]
+             ) -> Iterator[tuple[str, Any]]:
+    """The second walk: (key, payload) of the messages used, in bag order: blocks as their (k, c)
+    arrays (columns checked against the topic's first block), poses as (t, u_x, u_y, theta),
+    test_info as its text; alarm transitions are appended to ``alarms``, reading problems to
+    ``warnings`` (a truncated bag ends the walk with a warning)."""
     c = load_contract()
-    names = {c.topic(k).name: k for k in (*_BLOCK_KEYS, *_POSE_KEYS, "test_info", "alarms")}
-    src = str(path)
-    parts: dict[str, list[NDArray[np.float64]]] = {}
-    cols: dict[str, tuple[str, ...]] = {}
-    poses: dict[str, list[tuple[float, float, float, float]]] = {}
-    alarms: list[Alarm] = []
-    last: dict[str, tuple[int, str]] = {}
-    warnings: list[str] = []
-    info_text: str | None = None
-    try:
-        reader = open_bag(path, strict=True)
-    except BagError as exc:
-        raise VizError("bag", src, str(exc), src) from None
-    ts = get_typestore(Stores.ROS2_JAZZY)
     types = {name: c.topic(k).type for name, k in names.items()}
-    shapes = _count_rows(reader, {c.topic(k).name: k for k in _BLOCK_KEYS})
-    buffers = {k: np.empty(shape) for k, shape in shapes.items()}
-    filled = dict.fromkeys(buffers, 0)
+    cols: dict[str, tuple[str, ...]] = {}
+    last: dict[str, tuple[int, str]] = {}
     prev_alarm = b""
     try:
         for topic, _ns, raw in reader.read(raw=True):  # decode only the topics used (one walk)
@@ -269,19 +339,13 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
                 elif cc != cols[key]:
                     warnings.append(f"{topic}: a block with columns {list(cc)} differs from {list(cols[key])}; skipped")
                     continue
-                at = filled.get(key, 0)
-                buf = buffers.get(key)
-                if buf is None or buf.shape[1] != a.shape[1] or at + a.shape[0] > buf.shape[0]:
-                    parts.setdefault(key, []).append(a)  # not foreseen by the first walk (cannot happen)
-                else:
-                    buf[at:at + a.shape[0]] = a
-                    filled[key] = at + a.shape[0]
+                yield key, (cc, a)
             elif key in _POSE_KEYS:
                 st, p = msg.header.stamp, msg.pose
-                poses.setdefault(key, []).append((st.sec + st.nanosec * 1e-9, p.position.x, p.position.y,
-                                                  _quat_yaw(p.orientation.z, p.orientation.w)))
+                yield key, (st.sec + st.nanosec * 1e-9, p.position.x, p.position.y,
+                            _quat_yaw(p.orientation.z, p.orientation.w))
             elif key == "test_info":
-                info_text = msg.data
+                yield key, msg.data
             else:
                 _alarm_transitions(msg, last, alarms)
     except BagError as exc:
@@ -290,17 +354,12 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
     except RisTwinError as exc:
         warnings.append(f"bad message: {exc}")
         log.warning("%s: %s", src, exc)
-    topics = {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
-              for sc in reader.scans.values() for ch in sc.channels.values()}  # no second walk
-    for k, buf in buffers.items():  # the preallocated rows first, then anything unforeseen
-        if filled[k] or k in parts:
-            parts[k] = [buf[:filled[k]], *parts.get(k, [])]
-    missing = [c.topic(k).name for k in need if k not in parts or not sum(len(x) for x in parts[k])]
-    if missing:
-        raise MissingTopicsError(missing, topics, src, purpose)
-    blocks = {k: Block(cols[k], v[0] if len(v) == 1 else np.concatenate(v, axis=0)) for k, v in parts.items() if v}
-    for v in parts.values():
-        v.clear()
+
+
+def _header_run(path: str | Path, topics: dict[str, str], info_text: str | None, t: NDArray[np.float64],
+                warnings: list[str]) -> RunData:
+    """A RunData without samples: test_info parsed, the platform, direction and rate."""
+    src = str(path)
     info, w = _parse_info(info_text, src) if info_text is not None else (None, [f"{src}: no /ris/test_info; "
                                                                             "assuming the single preset, 90 deg"])
     warnings += w
@@ -309,19 +368,184 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
             else load_preset("single")
     except RisTwinError as exc:
         raise VizError("/ris/test_info platform", info.get("platform") if info else None, str(exc), src) from None
-    t = blocks["table_motion"].data[:, 0] if "table_motion" in blocks else np.zeros(0)
     rate = float(info.get("sample_rate_hz", 0.0)) if info else 0.0
     if not rate > 0 and t.size > 1 and (dt := float(np.median(np.diff(t)))) > 0:
         rate = 1.0 / dt
     return RunData(Path(path), topics, info, params, float(info.get("direction_deg", 90.0)) if info else 90.0,
-                   rate, str(info.get("motion", "")) if info else "", blocks,
-                   {k: np.asarray(v, dtype=np.float64).reshape(-1, 4) for k, v in poses.items()},
-                   tuple(alarms), tuple(warnings))
+                   rate, str(info.get("motion", "")) if info else "", {}, {})
 
 
-def measured_pose_of(run: RunData, stride: int = 1, *, prefer_topic: bool = False
+def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[str, ...] = ("table_motion",)) -> RunData:
+    """Read a bag into a :class:`RunData`: every sample in memory (for the analysis; the Rerun
+    conversion streams with :class:`RunStream`).
+
+    Two walks: the first reads only the block shapes from the raw bytes, so that the second fills
+    one preallocated array per block topic (a long log then needs about the memory of its samples,
+    not a list of parts plus their concatenation).
+
+    Args:
+        path: a .mcap file or a rosbag2 bag directory.
+        purpose: named in the missing-topic error.
+        need: contract keys that must be present (their topic names are listed when missing).
+
+    Returns:
+        The run; a truncated bag gives the samples up to the cut and a warning.
+
+    Raises:
+        MissingTopicsError: a needed topic is absent (the message lists what the bag holds).
+        VizError: no such bag, or an unusable test_info.
+    """
+    names = _names()
+    src = str(path)
+    reader = _open(path)
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    shapes = _scan_walk(reader, {n: k for n, k in names.items() if k in _BLOCK_KEYS}, ts).shapes
+    buffers = {k: np.empty(shape) for k, shape in shapes.items()}
+    filled = dict.fromkeys(buffers, 0)
+    parts: dict[str, list[NDArray[np.float64]]] = {}
+    cols: dict[str, tuple[str, ...]] = {}
+    poses: dict[str, list[tuple[float, float, float, float]]] = {}
+    alarms: list[Alarm] = []
+    warnings: list[str] = []
+    info_text: str | None = None
+    for key, payload in _decoded(reader, names, ts, src, alarms, warnings):
+        if key in _BLOCK_KEYS:
+            cols[key], a = payload
+            at = filled.get(key, 0)
+            buf = buffers.get(key)
+            if buf is None or buf.shape[1] != a.shape[1] or at + a.shape[0] > buf.shape[0]:
+                parts.setdefault(key, []).append(a)  # not foreseen by the first walk (cannot happen)
+            else:
+                buf[at:at + a.shape[0]] = a
+                filled[key] = at + a.shape[0]
+        elif key in _POSE_KEYS:
+            poses.setdefault(key, []).append(payload)
+        else:
+            info_text = payload
+    topics = {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
+              for sc in reader.scans.values() for ch in sc.channels.values()}  # no third walk
+    for k, buf in buffers.items():  # the preallocated rows first, then anything unforeseen
+        if filled[k] or k in parts:
+            parts[k] = [buf[:filled[k]], *parts.get(k, [])]
+    missing = [load_contract().topic(k).name for k in need if k not in parts or not sum(len(x) for x in parts[k])]
+    if missing:
+        raise MissingTopicsError(missing, topics, src, purpose)
+    blocks = {k: Block(cols[k], v[0] if len(v) == 1 else np.concatenate(v, axis=0)) for k, v in parts.items() if v}
+    parts.clear()
+    t = blocks["table_motion"].data[:, 0] if "table_motion" in blocks else np.zeros(0)
+    head = _header_run(path, topics, info_text, t[:4097], warnings)
+    return replace(head, blocks=blocks, poses={k: np.asarray(v, dtype=np.float64).reshape(-1, 4)
+                                               for k, v in poses.items()},
+                   alarms=tuple(alarms), warnings=tuple(warnings))
+
+
+class RunStream:
+    """A bag read as consecutive windows of sample time, for conversions that must not hold the
+    whole log in memory (``ris-twin view``).
+
+    The first walk (:func:`scan_run`: raw bytes, nothing decoded but test_info) gives the platform,
+    the topics, the row counts and the stamp range of every stream. :meth:`windows` is the second
+    walk: it yields one :class:`RunData` per ``window_s`` of sample stamps, holding the rows of every
+    stream with stamps in ``[t_k, t_k + window_s)``. A window is cut once every stream that has
+    samples past its end (known from the first walk) has delivered one, so a stream that lags in the
+    log (the twin's output after the table's input) is aligned by stamp; a stalled stream cannot hold
+    more than ``max_pending_s`` of the others back (its late rows go to a later window). Memory is
+    about one window of every stream, not the log. After :meth:`windows` is exhausted, ``alarms`` and
+    ``warnings`` are complete.
+
+    Args:
+        path: a .mcap file or a rosbag2 directory.
+        purpose: named in the missing-topic error.
+        need: contract keys that must have samples.
+        window_s: window length in sample time (s), > 0.
+        max_pending_s: cut anyway when this much (s) of rows waits for a stalled stream.
+
+    Raises:
+        MissingTopicsError: a needed stream has no samples. VizError: no such bag, bad options,
+        unusable test_info.
+    """
+
+    def __init__(self, path: str | Path, *, purpose: str = "ris-twin view", need: tuple[str, ...] = ("table_motion",),
+                 window_s: float = 20.0, max_pending_s: float = 120.0) -> None:
+        if not (window_s > 0 and max_pending_s >= window_s):
+            raise VizError("RunStream(window_s, max_pending_s)", (window_s, max_pending_s),
+                           "must be > 0 and max_pending_s >= window_s")
+        self.path, self.window_s, self.max_pending_s = Path(path), float(window_s), float(max_pending_s)
+        self._names = _names()
+        self._reader = _open(path)
+        self._ts = get_typestore(Stores.ROS2_JAZZY)
+        self.scan = _scan_walk(self._reader, {n: k for n, k in self._names.items() if k != "alarms"}, self._ts)
+        self.alarms: list[Alarm] = []
+        self.warnings: list[str] = []
+        missing = [load_contract().topic(k).name for k in need if not self.scan.shapes.get(k, (0, 0))[0]]
+        if missing:
+            raise MissingTopicsError(missing, self.scan.topics, str(path), purpose)
+        self.header = _header_run(path, self.scan.topics, self.scan.info_text, np.zeros(0), self.warnings)
+        if not self.header.rate_hz > 0 and "table_motion" in self.scan.first:
+            k = self.scan.shapes["table_motion"][0]
+            span = self.scan.last["table_motion"] - self.scan.first["table_motion"]
+            if k > 1 and span > 0:
+                self.header = replace(self.header, rate_hz=(k - 1) / span)
+
+    @property
+    def t_range(self) -> tuple[float, float]:
+        """(first, last) sample stamp over every stream (s); (0, 0) without samples."""
+        if not self.scan.first:
+            return 0.0, 0.0
+        return min(self.scan.first.values()), max(self.scan.last.values())
+
+    def has(self, key: str) -> bool:
+        """The bag has samples of this contract key (block or pose stream)."""
+        return self.scan.shapes.get(key, (0, 0))[0] > 0 or key in self.scan.first
+
+    def windows(self) -> Iterator[RunData]:
+        """The second walk: one :class:`RunData` per window of sample time (see the class)."""
+        pending: dict[str, list[NDArray[np.float64]]] = {}
+        cols: dict[str, tuple[str, ...]] = {}
+        hi: dict[str, float] = {}
+        t_first, _ = self.t_range
+        edge = t_first + self.window_s
+        last = self.scan.last
+        for key, payload in _decoded(self._reader, self._names, self._ts, str(self.path), self.alarms, self.warnings):
+            if key == "test_info":
+                continue
+            if key in _BLOCK_KEYS:
+                cols[key], a = payload
+                if a.shape[0] == 0:
+                    continue
+            else:
+                a = np.asarray(payload, dtype=np.float64).reshape(1, 4)
+            pending.setdefault(key, []).append(a)
+            hi[key] = max(hi.get(key, -math.inf), float(a[-1, 0]))
+            top = max(hi.values())
+            while top >= edge and (all(hi.get(k, -math.inf) >= edge for k, t1 in last.items() if t1 >= edge)
+                                   or top - edge > self.max_pending_s):
+                yield self._cut(pending, cols, edge)
+                edge += self.window_s
+        if any(pending.values()):
+            yield self._cut(pending, cols, math.inf)
+
+    def _cut(self, pending: dict[str, list[NDArray[np.float64]]], cols: dict[str, tuple[str, ...]], edge: float
+             ) -> RunData:
+        blocks: dict[str, Block] = {}
+        poses: dict[str, NDArray[np.float64]] = {}
+        for key, parts in pending.items():
+            if not parts:
+                continue
+            a = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
+            inside = a[:, 0] < edge
+            win = a[inside] if not inside.all() else a
+            parts[:] = [a[~inside]] if not inside.all() else []
+            if key in _BLOCK_KEYS:
+                blocks[key] = Block(cols[key], win)
+            else:
+                poses[key] = win
+        return replace(self.header, blocks=blocks, poses=poses)
+
+
+def measured_pose_of(run: RunData, stride: int = 1, *, prefer_topic: bool = False, start: int = 0
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    """The measured platform pose: from the string pots (every ``stride``-th sample, exact inverse of
+    """The measured platform pose: from the string pots (every ``stride``-th sample from ``start``, exact inverse of
     the string geometry, :func:`ris_twin.sensors.measured_pose`) when the bag has them, else the
     recorded /ris/measured/pose; None without either. ``prefer_topic`` takes the recorded topic
     (50 Hz, no solving) first when it exists.
@@ -338,11 +562,13 @@ def measured_pose_of(run: RunData, stride: int = 1, *, prefer_topic: bool = Fals
     sp = run.blocks.get("string_pots")
     if sp is not None and len(sp):
         tm = run.table
-        t = sp.data[::stride, 0]
+        t = sp.data[start::stride, 0]
+        if t.size == 0:
+            return t, np.zeros((0, 3))
         e_l, _ = run.axes
         d = np.column_stack([np.interp(t, tm.data[:, 0], tm.col("d_x")), np.interp(t, tm.data[:, 0], tm.col("d_y"))])
         try:
-            u, th = measured_pose(default_layout(run.params, run.direction_deg), sp.data[::stride, 1:4], d @ e_l)
+            u, th = measured_pose(default_layout(run.params, run.direction_deg), sp.data[start::stride, 1:4], d @ e_l)
             return t, np.column_stack([u, th])
         except SensorError as exc:
             log.warning("%s: measured pose from the string pots failed (%s); using /ris/measured/pose", run.path, exc)

@@ -8,6 +8,8 @@ Used by the tests, the screenshot and the conversion benchmark.
 """
 from __future__ import annotations
 
+import collections
+import functools
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,6 +22,8 @@ from ris_twin.twin import TwinEngine, state_names
 from ris_twin.viz.errors import VizError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from ris_twin.twin import AlarmEvent, OutputBlock, SyntheticTest
 
 __all__ = ["RESIDUAL_NAMES", "write_test_bag"]
@@ -75,9 +79,9 @@ def _info(test: SyntheticTest, motion: str, scale_percent: float) -> str:
 
 
 def _state_tick(w: BagWriter, out: OutputBlock, row: int, names: list[str], xi: np.ndarray, gravity: float,
-                frame: str) -> None:
+                frame: str, lag_ns: int = 0) -> None:
     t, y = float(out.t[row]), out.states[row]
-    ns = round(t * _NS)
+    ns = round(t * _NS) + lag_ns
     w.write("/ris/twin/state", _joint(t, frame, [*names[:3], *names[6:]], np.concatenate([y[:3], y[6:]]),
                                       np.concatenate([y[3:6], np.full(y.shape[0] - 6, np.nan)])), ns)
     w.write("/ris/twin/pose", {"header": _header(t, frame), "pose": _pose(*y[:3])}, ns)
@@ -100,7 +104,7 @@ def _state_tick(w: BagWriter, out: OutputBlock, row: int, names: list[str], xi: 
 
 def write_test_bag(path: str | Path, test: SyntheticTest, *, motion: str = "synthetic", scale_percent: float = 100.0,
                    block_size: int = 256, state_rate_hz: float = 50.0, twin: bool = True,
-                   sensors: bool = True) -> Path:
+                   sensors: bool = True, twin_lag_s: float = 0.0) -> Path:
     """Write ``test`` (its DAQ streams and, with ``twin``, a TwinEngine's outputs) into an MCAP bag.
 
     Args:
@@ -111,6 +115,8 @@ def write_test_bag(path: str | Path, test: SyntheticTest, *, motion: str = "synt
         state_rate_hz: rate of the state topics (the twin node's output timer).
         twin: also write the twin's outputs (as the twin node publishes them).
         sensors: also write the string pots and platform accelerometers.
+        twin_lag_s: the twin's messages come this much later in the file (and log time) than the
+            input samples they answer, as a live twin lags its input (>= 0).
 
     Returns:
         The bag path.
@@ -118,8 +124,9 @@ def write_test_bag(path: str | Path, test: SyntheticTest, *, motion: str = "synt
     Raises:
         VizError: a bad block size or rate.
     """
-    if block_size < 1 or not state_rate_hz > 0:
-        raise VizError("write_test_bag(block_size, state_rate_hz)", (block_size, state_rate_hz), "must be >= 1, > 0")
+    if block_size < 1 or not state_rate_hz > 0 or not twin_lag_s >= 0:
+        raise VizError("write_test_bag(block_size, state_rate_hz, twin_lag_s)", (block_size, state_rate_hz, twin_lag_s),
+                       "must be >= 1, > 0, >= 0")
     c = load_contract()
     p = test.params
     names = state_names(p.n_bearings)
@@ -128,6 +135,8 @@ def write_test_bag(path: str | Path, test: SyntheticTest, *, motion: str = "synt
     engine = TwinEngine(test.twin_config()) if twin else None
     every = max(1, round(test.rate_hz / state_rate_hz))
     t0 = float(test.t[0])
+    lag_ns = round(twin_lag_s * _NS)
+    lagged: collections.deque[tuple[int, Callable[[], None]]] = collections.deque()
     with BagWriter(path, c, flush_interval_s=3600.0) as w:
         w.write("/ris/test_info", {"data": _info(test, motion, scale_percent)}, round(t0 * _NS))
         tm_cols = c.topic("table_motion").columns
@@ -140,13 +149,22 @@ def write_test_bag(path: str | Path, test: SyntheticTest, *, motion: str = "synt
             if sensors:
                 w.write_block("/ris/sensors/string_pots", sp_cols, np.hstack([t, block.string_pots]), ns)
                 w.write_block("/ris/sensors/platform_accel", pa_cols, np.hstack([t, block.platform_accel]), ns)
-            if engine is None:
-                continue
-            out = engine.process(block if sensors else type(block)(block.t, block.d, block.a))
-            w.write_block("/ris/twin/block", out.block_columns(), out.block_array(), ns)
-            if out.events:
-                w.write("/ris/twin/alarms", _alarms(float(out.events[0].stamp), out.status), ns)
-            start = i * block_size
-            for row in range((-start) % every, len(out), every):
-                _state_tick(w, out, row, names, xi, p.gravity, frame)
+            if engine is not None:
+                out = engine.process(block if sensors else type(block)(block.t, block.d, block.a))
+                lagged.append((ns + lag_ns, functools.partial(_twin_messages, w, out, i * block_size, every, names,
+                                                              xi, p.gravity, frame, ns, lag_ns)))
+            while lagged and lagged[0][0] <= ns:
+                lagged.popleft()[1]()
+        while lagged:
+            lagged.popleft()[1]()
     return Path(path)
+
+
+def _twin_messages(w: BagWriter, out: OutputBlock, start: int, every: int, names: list[str], xi: np.ndarray,
+                   gravity: float, frame: str, ns: int, lag_ns: int) -> None:
+    """The twin's messages for one input block (logged at ``ns``, the block's, + ``lag_ns``)."""
+    w.write_block("/ris/twin/block", out.block_columns(), out.block_array(), ns + lag_ns)
+    if out.events:
+        w.write("/ris/twin/alarms", _alarms(float(out.events[0].stamp), out.status), ns + lag_ns)
+    for row in range((-start) % every, len(out), every):
+        _state_tick(w, out, row, names, xi, gravity, frame, lag_ns)
