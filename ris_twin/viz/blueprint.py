@@ -35,9 +35,9 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
     Returns:
         The blueprint (pass to ``RecordingStream.save(default_blueprint=...)``/``send_blueprint``).
     """
-    span = max(2.5, 0.75 * n_cabinets + 2.0)
-    eye = rrb.EyeControls3D(position=(0.9 * span, -1.6 * span, 1.4 * span), look_target=(0.0, 0.0, 0.8))
-    scene = rrb.Spatial3DView(origin="world", name="Shake table (twin solid, measured wireframe)", eye_controls=eye)
+    span = max(2.2, 0.75 * n_cabinets + 1.5)
+    eye = rrb.EyeControls3D(position=(0.9 * span, -1.6 * span, 1.9 * span), look_target=(0.0, 0.0, 0.6))
+    scene = rrb.Spatial3DView(origin="world", name="Shake table: twin (blue), measured (orange), largest |u| (red)", eye_controls=eye)
     vs = " vs measured" if measured else ""
     plots: list[rrb.View] = [
         rrb.TimeSeriesView(origin="plots/displacement", name=f"Platform displacement u_long/u_trans [m]{vs}"),
