@@ -3,7 +3,8 @@
 Imports nothing else of ris_twin (the bottom of the dependency graph).
 """
 from ris_twin.model.batch import BatchCase, run_batch
-from ris_twin.model.dynamics import ModelArrays, energy, model_arrays, rhs, zero_state
+from ris_twin.model.dynamics import (BOWLS, LipOffsets, ModelArrays, bearing_kinematics, energy, lip_offsets,
+                                     model_arrays, rhs, zero_state)
 from ris_twin.model.errors import ParameterError
 from ris_twin.model.excitation import Excitation
 from ris_twin.model.geometry import (bearing_positions, bearing_weights, cabinet_centres, damping_coefficients,
@@ -13,7 +14,8 @@ from ris_twin.model.params import BowlParams, DampingParams, PlatformParams, loa
 from ris_twin.model.response import FreeResponse, Response, cabinet_accelerations, free_response, response
 
 __all__ = [
-    "BatchCase", "run_batch", "ModelArrays", "energy", "model_arrays", "rhs", "zero_state", "ParameterError",
+    "BatchCase", "run_batch", "BOWLS", "LipOffsets", "ModelArrays", "bearing_kinematics", "energy", "lip_offsets",
+    "model_arrays", "rhs", "zero_state", "ParameterError",
     "Excitation", "bearing_positions", "bearing_weights", "cabinet_centres", "damping_coefficients",
     "interpolation_weights", "moment_of_inertia", "SOLVERS", "RealTimeStepper", "Trajectory", "simulate",
     "BowlParams", "DampingParams", "PlatformParams", "load_preset", "preset_names", "FreeResponse", "Response",

@@ -44,6 +44,10 @@ with ``f^L_i = m g b_i eta'(r_i) r_hat_i``, ``f^U_i = m g b_i eta'(q_i) q_hat_i`
 Energy (for the conservation tests): ``E = M |u' + theta' D R e|^2/2 + I_G theta'^2/2 + V``, the
 platform's kinetic energy relative to the table plus the potential; it is constant without damping
 and ground motion because the rolling constraints are workless.
+
+Impact: the lip spring s1 acts in both bowls (f^L on |r_i|, f^U on |q_i|), so an impact is a ball past
+the lip of either, ``max(|r_i|, |q_i|) > r_max`` (:func:`lip_offsets`, :class:`LipOffsets`); the
+response metrics, the twin's alarm and the sweeps all use it.
 """
 from __future__ import annotations
 
@@ -56,7 +60,8 @@ from ris_twin.model import _kernels, bowl, geometry
 from ris_twin.model.errors import ParameterError
 from ris_twin.model.params import PlatformParams
 
-__all__ = ["ModelArrays", "model_arrays", "rhs", "energy", "bearing_kinematics", "zero_state"]
+__all__ = ["BOWLS", "BOWL_TIE_M", "LipOffsets", "ModelArrays", "model_arrays", "rhs", "energy", "bearing_kinematics", "lip_offsets",
+           "zero_state"]
 
 
 class ModelArrays(NamedTuple):
@@ -120,6 +125,74 @@ def bearing_kinematics(states: NDArray[np.float64], xi: NDArray[np.float64]
     p = u + np.stack([rx, ry], axis=-1) - xi[None]
     r = states[:, 6:].reshape(states.shape[0], -1, 2)
     return p, p - r, r
+
+
+#: The two bowls of a bearing, indexed by :attr:`LipOffsets.upper` (False: the lower bowl, True: the upper one).
+BOWLS = ("lower", "upper")
+
+#: |q_i| - |r_i| up to which the lower bowl is named (m): without rotation the ball stays midway and the two
+#: distances differ by round-off only (~1e-17 m), so the name would flip at random; 1 nm is far above that
+#: and far below any physical difference. It changes the name only, never ``offset`` or the impact time.
+BOWL_TIE_M = 1e-9
+
+
+class LipOffsets(NamedTuple):
+    """How far each ball is from the centre of each of its two bowls; the impact criterion.
+
+    A bearing is two bowls with the same profile eta (eq 4.13), the lower one on the bottom frame
+    and the upper one on the top frame, with the ball between them: the ball sits at r_i from the
+    lower bowl's centre and at q_i = p_i - r_i from the upper one's, and the model applies the lip
+    spring s1 of eq 4.13 to each bowl separately (eq 4.12: f^L_i on |r_i|, f^U_i on |q_i|).
+
+    **Decision: an impact is a ball past the lip of either bowl,** ``max(|r_i|, |q_i|) > r_max``.
+    The thesis (Ch. 5.4.1) puts it as "at a ball displacement r > 9 cm (i.e. a bearing displacement
+    u > 18 cm), impact occurs with the lip", i.e. it assumes the rolling ball stays midway,
+    r_i = q_i = p_i/2. Without rotation eq 4.2 keeps it there; with rotation (theta' != 0) the
+    rolling constraint ``r_i' = (u' + theta' D w_i)/2`` moves r_i away from p_i/2, so |q_i| and |r_i|
+    differ and a ball can reach the upper bowl's lip (and its stiff spring: acceleration spikes)
+    while |r_i| < r_max. Testing |r_i| alone misses those impacts. Without rotation both lips are
+    reached together and the lower bowl (the thesis' r) is named (``BOWL_TIE_M``).
+
+    Attributes:
+        r: (k, n) |r_i|, the ball's distance from the lower bowl's centre (m).
+        q: (k, n) |q_i|, its distance from the upper bowl's centre (m).
+    """
+
+    r: NDArray[np.float64]
+    q: NDArray[np.float64]
+
+    @property
+    def offset(self) -> NDArray[np.float64]:
+        """(k, n) max(|r_i|, |q_i|) (m): the ball is past a lip when this exceeds r_max."""
+        return np.maximum(self.r, self.q)
+
+    @property
+    def upper(self) -> NDArray[np.bool_]:
+        """(k, n) True where the upper bowl is the nearer lip, |q_i| > |r_i| + BOWL_TIE_M (a tie: the lower bowl)."""
+        return self.q > self.r + BOWL_TIE_M
+
+    def bowl(self, k: int, i: int) -> str:
+        """``"lower"`` or ``"upper"``: the bowl whose lip ball i (0-based) is nearer at sample k."""
+        return BOWLS[int(self.q[k, i] > self.r[k, i] + BOWL_TIE_M)]
+
+    @classmethod
+    def from_vectors(cls, r: NDArray[np.float64], q: NDArray[np.float64]) -> LipOffsets:
+        """From the (k, n, 2) vectors r_i and q_i of :func:`bearing_kinematics`."""
+        return cls(np.sqrt(r[..., 0] ** 2 + r[..., 1] ** 2), np.sqrt(q[..., 0] ** 2 + q[..., 1] ** 2))
+
+
+def lip_offsets(states: NDArray[np.float64], xi: NDArray[np.float64]) -> LipOffsets:
+    """|r_i| and |q_i| along a trajectory (eq 4.1 kinematics); see :class:`LipOffsets` for the impact rule.
+
+    Args:
+        states: (k, ns) states of eq 5.2.
+        xi: (n, 2) bowl centres.
+
+    Returns:
+        The (k, n) distances of every ball from its lower and upper bowl centres (m).
+    """
+    _p, q, r = bearing_kinematics(states, xi)
+    return LipOffsets.from_vectors(r, q)
 
 
 def energy(states: NDArray[np.float64], p: PlatformParams) -> NDArray[np.float64]:

@@ -7,7 +7,9 @@
   rotational terms would vanish.
 * eq 5.7: ``a_max = max_j max_t |a_j(t)|`` (reported in g as ``a_max_g``).
 * eq 5.8: ``d_max = max_i max_t |p_i(t)|``.
-* impact: the first time a ball passes the lip radius, ``|r_i| > r_max``.
+* impact: the first sample where a ball is past the lip of either of its bowls,
+  ``max(|r_i|, |q_i|) > r_max`` (lower bowl: r_i; upper bowl: q_i = p_i - r_i; see
+  ``dynamics.LipOffsets`` for why the upper bowl counts: with rotation |q_i| != |r_i|).
 * eqs 3.1-3.2 (n = 1): period from two successive same-sign peaks, log decrement and damping ratio.
 """
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ris_twin.model import geometry
-from ris_twin.model.dynamics import bearing_kinematics
+from ris_twin.model.dynamics import LipOffsets, bearing_kinematics
 from ris_twin.model.params import PlatformParams
 
 __all__ = [
@@ -59,28 +61,39 @@ class Response:
     impact: bool
     impact_time_s: float | None
     impact_bearing: int | None      # 1-based, thesis numbering
-    impact_cabinet: int | None      # 1-based, the cabinet(s) the bearing supports: the first
+    impact_cabinet: int | None      # 1-based: the last of the cabinets the bearing carries (min(k, N), plank k)
     a_max_per_cabinet_g: tuple[float, ...]
     d_max_per_bearing_m: tuple[float, ...]
-    r_max_per_bearing_m: tuple[float, ...]
+    r_max_per_bearing_m: tuple[float, ...]   # max_t |r_i| (lower bowl)
     a_max_g_so_far: NDArray[np.float64]   # (k,) running max over cabinets and time
+    impact_bowl: str | None = None          # "lower" (|r_i| > r_max) or "upper" (|q_i| > r_max), dynamics.BOWLS
+    q_max_per_bearing_m: tuple[float, ...] = ()   # max_t |q_i| (upper bowl)
 
 
 def response(p: PlatformParams, t: NDArray[np.float64], states: NDArray[np.float64],
              acc: NDArray[np.float64], ag: NDArray[np.float64]) -> Response:
-    """Eqs 5.6-5.8, peak rotation and the first impact along a trajectory."""
+    """Eqs 5.6-5.8, peak rotation and the first impact along a trajectory.
+
+    The impact is the first sample where a ball is past the lip of its lower or upper bowl
+    (``dynamics.LipOffsets``: max(|r_i|, |q_i|) > r_max); its bearing is the one furthest past
+    the lip at that sample, ``impact_bowl`` the bowl whose lip it passed.
+    """
     a = np.linalg.norm(cabinet_accelerations(p, states, acc, ag), axis=2)  # (k, N)
-    pvec, _q, r = bearing_kinematics(states, geometry.bearing_positions(p))
+    xi = geometry.bearing_positions(p)
+    pvec, q, r = bearing_kinematics(states, xi)
     d = np.linalg.norm(pvec, axis=2)
-    rn = np.linalg.norm(r, axis=2)
+    lip = LipOffsets.from_vectors(r, q)
+    off = lip.offset
     g = p.gravity
-    past = rn > p.bowl.r_max
+    past = off > p.bowl.r_max
     hit = np.flatnonzero(past.any(axis=1))
+    impact_bowl = None
     if hit.size:
         k = int(hit[0])
-        bearing = int(np.argmax(rn[k] - p.bowl.r_max)) + 1
+        bearing = int(np.argmax(off[k])) + 1
         cabinet = geometry.bearing_cabinets(bearing, p.n_cabinets)[-1]
         impact_t, impact_b, impact_c = float(t[k]), bearing, cabinet
+        impact_bowl = lip.bowl(k, bearing - 1)
     else:
         impact_t = impact_b = impact_c = None
     amax_t = a.max(axis=1)
@@ -94,8 +107,10 @@ def response(p: PlatformParams, t: NDArray[np.float64], states: NDArray[np.float
         impact_cabinet=impact_c,
         a_max_per_cabinet_g=tuple(float(x) for x in a.max(axis=0) / g),
         d_max_per_bearing_m=tuple(float(x) for x in d.max(axis=0)),
-        r_max_per_bearing_m=tuple(float(x) for x in rn.max(axis=0)),
+        r_max_per_bearing_m=tuple(float(x) for x in lip.r.max(axis=0)),
         a_max_g_so_far=np.maximum.accumulate(amax_t) / g,
+        impact_bowl=impact_bowl,
+        q_max_per_bearing_m=tuple(float(x) for x in lip.q.max(axis=0)),
     )
 
 
