@@ -8,7 +8,8 @@ is scanned with NumPy; Python only loops over transitions.
 
 Kinds (``blocks.ALARM_KINDS``):
 
-* ``impact_predicted`` (ERROR): a ball passes the bowl lip, max_i |r_i| > r_max.
+* ``impact_predicted`` (ERROR): a ball passes the lip of its lower or upper bowl,
+  max_i max(|r_i|, |q_i|) > r_max (``model.LipOffsets``: with rotation |q_i| != |r_i|).
 * ``displacement_margin`` (WARN): max_i |p_i| (eq 5.8) > margin_fraction x capacity_m (0.8 x 0.18 m).
 * ``acceleration``: max_j |a_j| (eqs 5.6-5.7) > 0.25 g operational (WARN), > 0.30 g allowable (ERROR),
   > 0.33 g impact load (ERROR, its own message and ``threshold`` value).
@@ -23,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ris_twin.model import LipOffsets
 from ris_twin.model.geometry import bearing_cabinets
 from ris_twin.twin.blocks import ALARM_KINDS, ERROR, OK, WARN, AlarmEvent
 
@@ -144,7 +146,12 @@ class _ThresholdAlarm:
 
 
 class ImpactAlarm(_ThresholdAlarm):
-    """ERROR at the first sample where a ball passes the bowl lip, max_i |r_i| > r_max."""
+    """ERROR at the first sample where a ball passes the lip of either of its bowls.
+
+    The value is max_i max(|r_i|, |q_i|) (``model.LipOffsets``): |r_i| from the lower bowl's centre,
+    |q_i| from the upper bowl's. Event values: ``bearing``, ``cabinet``, ``cabinets``, ``bowl``
+    (``lower``/``upper``), ``offset_m`` (the larger of the two), ``r_m``, ``q_m`` and ``r_max_m``.
+    """
 
     kind = "impact_predicted"
     levels = (ERROR,)
@@ -153,19 +160,26 @@ class ImpactAlarm(_ThresholdAlarm):
         super().__init__((r_max,), cfg)
         self.r_max, self.n_cabinets = float(r_max), n_cabinets
 
-    def update(self, t: NDArray[np.float64], r_norm: NDArray[np.float64]) -> list[AlarmEvent]:
-        """Args: t (k,) stamps; r_norm (k, n) ball radii |r_i| (m)."""
-        worst = np.max(r_norm, axis=1)
+    def update(self, t: NDArray[np.float64], r_norm: NDArray[np.float64],
+               q_norm: NDArray[np.float64] | None = None) -> list[AlarmEvent]:
+        """Args: t (k,) stamps; r_norm (k, n) |r_i| (m); q_norm (k, n) |q_i| (m), the upper bowl
+        (None: the lower bowl only, as before the upper bowl was checked)."""
+        lip = LipOffsets(r_norm, r_norm if q_norm is None else q_norm)
+        off = lip.offset
+        worst = np.max(off, axis=1)
 
         def describe(j: int, stage: int) -> tuple[str, dict[str, str]]:
-            b = int(np.argmax(r_norm[j])) + 1
+            b = int(np.argmax(off[j])) + 1
             cabs = bearing_cabinets(b, self.n_cabinets)
+            bowl = lip.bowl(j, b - 1)
             values = {"bearing": str(b), "cabinet": str(cabs[-1]), "cabinets": ",".join(map(str, cabs)),
-                      "r_m": _fmt(float(r_norm[j, b - 1])), "r_max_m": _fmt(self.r_max)}
+                      "bowl": bowl, "offset_m": _fmt(float(off[j, b - 1])), "r_m": _fmt(float(lip.r[j, b - 1])),
+                      "q_m": _fmt(float(lip.q[j, b - 1])), "r_max_m": _fmt(self.r_max)}
             if stage:
-                return (f"impact predicted: ball of bearing {b} (cabinet {values['cabinets']}) past the bowl lip, "
-                        f"|r| = {values['r_m']} m > r_max = {values['r_max_m']} m"), values
-            return f"OK: every ball back inside r_max = {values['r_max_m']} m", values
+                sym = "q" if bowl == "upper" else "r"
+                return (f"impact predicted: ball of bearing {b} (cabinet {values['cabinets']}) past the {bowl} "
+                        f"bowl's lip, |{sym}| = {values['offset_m']} m > r_max = {values['r_max_m']} m"), values
+            return f"OK: every ball back inside r_max = {values['r_max_m']} m of both bowls", values
         return self._events(t, worst, describe)
 
 

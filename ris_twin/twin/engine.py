@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ris_twin.model import RealTimeStepper, bearing_positions, cabinet_accelerations, cabinet_centres
+from ris_twin.model import RealTimeStepper, bearing_positions, cabinet_accelerations, cabinet_centres, lip_offsets
 from ris_twin.sensors import SensorError, average_platform_acceleration, pose_from_string_pots
 from ris_twin.twin._ingest import plan
 from ris_twin.twin.alarms import (AccelerationAlarm, DisplacementMarginAlarm, HealthMonitor, ImpactAlarm, Issue,
@@ -213,14 +213,13 @@ class TwinEngine:
         measured, residual, a_meas = self._measure(block, t, states, acc, ag, src, issues)
         events: list[AlarmEvent] = []
         if k:
-            r = states[:, 6:].reshape(k, -1, 2)
-            r_norm = np.sqrt(r[..., 0] ** 2 + r[..., 1] ** 2)
+            lip = lip_offsets(states, self._xi)  # |r_i|, |q_i|: the impact rule of the model
             th = states[:, 2]
             c, s = np.cos(th)[:, None], np.sin(th)[:, None]
             xi = self._xi
             px = states[:, 0:1] + (c - 1.0) * xi[None, :, 0] - s * xi[None, :, 1]
             py = states[:, 1:2] + s * xi[None, :, 0] + (c - 1.0) * xi[None, :, 1]
-            events += self._impact.update(t, r_norm)
+            events += self._impact.update(t, lip.r, lip.q)
             events += self._margin.update(t, np.sqrt(px * px + py * py))
             events += self._accel.update(t, np.sqrt(cab[..., 0] ** 2 + cab[..., 1] ** 2))
             if block.platform_accel is not None:

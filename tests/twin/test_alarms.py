@@ -6,9 +6,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ris_twin.model import response
+from ris_twin.model import bearing_positions, lip_offsets, response
 from ris_twin.twin import AlarmConfig, InputBlock, synthetic_test
-from ris_twin.twin.alarms import AccelerationAlarm, Latch
+from ris_twin.twin.alarms import AccelerationAlarm, ImpactAlarm, Latch
 
 from tests.twin.conftest import engine
 
@@ -35,7 +35,9 @@ def test_impact_raised_at_first_sample_past_the_lip(impact_test, size: int) -> N
     assert impact[0].stamp == res.impact_time_s
     assert impact[0].values["bearing"] == str(res.impact_bearing)
     assert impact[0].values["cabinet"] == str(res.impact_cabinet)
-    assert float(impact[0].values["r_m"]) > impact_test.params.bowl.r_max
+    assert impact[0].values["bowl"] == res.impact_bowl
+    assert float(impact[0].values["offset_m"]) > impact_test.params.bowl.r_max
+    assert f"past the {res.impact_bowl} bowl's lip" in impact[0].message
     # the event is in the output block that holds that sample
     holder = next(o for o in outs if impact[0] in o.events)
     assert res.impact_time_s in holder.t
@@ -43,6 +45,77 @@ def test_impact_raised_at_first_sample_past_the_lip(impact_test, size: int) -> N
     assert margin[0].level == 1 and margin[0].stamp < impact[0].stamp
     assert float(margin[0].values["d_m"]) > 0.8 * 0.18
     assert outs[-1].status["impact_predicted"].level in (0, 2)
+
+
+def _impact_alarm(n_cabinets: int = 1) -> ImpactAlarm:
+    return ImpactAlarm(0.09, n_cabinets, AlarmConfig(clear_after_s=0.0))
+
+
+def test_impact_alarm_on_the_upper_bowl() -> None:
+    """|q_3| = 0.0939 m > r_max while every |r_i| < r_max (the bundled bag at 18.543 s): an impact."""
+    t = np.arange(5) * 0.01
+    r = np.full((5, 4), 0.05)
+    r[2, 2] = 0.0881
+    q = r.copy()
+    q[2, 2] = 0.0939
+    ev = _impact_alarm().update(t, r, q)
+    assert [(e.stamp, e.level) for e in ev] == [(0.02, 2), (0.03, 0)]
+    assert ev[0].message == ("impact predicted: ball of bearing 3 (cabinet 1) past the upper bowl's lip, "
+                             "|q| = 0.0939 m > r_max = 0.09 m")
+    assert ev[0].values == {"bearing": "3", "cabinet": "1", "cabinets": "1", "bowl": "upper", "offset_m": "0.0939",
+                                 "r_m": "0.0881", "q_m": "0.0939", "r_max_m": "0.09"}
+    assert ev[1].message == "OK: every ball back inside r_max = 0.09 m of both bowls"
+    assert _impact_alarm().update(t, r) == []  # the lower bowl alone (q_norm not given) sees nothing
+
+
+def test_impact_alarm_on_the_lower_bowl() -> None:
+    t = np.arange(4) * 0.01
+    r = np.full((4, 6), 0.05)
+    r[1:, 3] = 0.0912
+    q = np.full((4, 6), 0.06)
+    for alarm_q in (q, None):
+        ev = _impact_alarm(2).update(t, r, alarm_q)
+        assert len(ev) == 1 and ev[0].stamp == 0.01 and ev[0].level == 2  # noqa: PLR2004
+        assert ev[0].message == ("impact predicted: ball of bearing 4 (cabinet 1,2) past the lower bowl's lip, "
+                                 "|r| = 0.0912 m > r_max = 0.09 m")
+        assert ev[0].values["bowl"] == "lower" and ev[0].values["cabinet"] == "2"
+
+
+def test_impact_alarm_names_the_ball_furthest_past_a_lip() -> None:
+    """Bearing 1 past its lower lip by 1 mm, bearing 2 past its upper lip by 3 mm at the same sample."""
+    r = np.array([[0.091, 0.08, 0.05, 0.05]])
+    q = np.array([[0.085, 0.093, 0.05, 0.05]])
+    (ev,) = _impact_alarm().update(np.zeros(1), r, q)
+    assert ev.values["bearing"] == "2" and ev.values["bowl"] == "upper" and ev.values["offset_m"] == "0.093"
+
+
+def test_upper_bowl_impact_of_the_bundled_bag_run(single) -> None:  # type: ignore[no-untyped-def]
+    """The run of bags/verteq2_100pct_side-to-side.mcap (single cabinet, VERTEQ-II-like 100 % side-to-side,
+    1024 Hz, lab sensor noise, seed 0) through the engine: the ball of bearing 3 grazes its upper
+    bowl's lip at 14.3887 s (|r_3| < r_max) and the lip spring lifts the cabinet acceleration over
+    0.33 g; the |r|-only alarm reported the first impact only at 14.8223 s."""
+    from ris_twin.motion import verteq2
+    from ris_twin.sensors import SensorNoise
+
+    st = synthetic_test(single, verteq2(), 90.0, rate_hz=1024.0,
+                        noise=SensorNoise(lvdt_std=5e-5, string_pot_std=2e-4, accel_std=0.02, seed=0))
+    _, outs = _run(st, 1024)
+    t = np.concatenate([o.t for o in outs])
+    states = np.vstack([o.states for o in outs])
+    cab_g = np.linalg.norm(np.vstack([o.cabinet_acc for o in outs]), axis=2).max(axis=1) / G
+    lip = lip_offsets(states, bearing_positions(single))
+    r_max = single.bowl.r_max
+    k_old = int(np.flatnonzero((lip.r > r_max).any(axis=1))[0])
+    first = _events(outs, "impact_predicted")[0]
+    k_new = int(np.searchsorted(t, first.stamp))
+    assert first.level == 2 and first.values["bowl"] == "upper" and first.values["bearing"] == "3"
+    assert first.stamp <= t[k_old] - 0.1  # measured 14.3887 s against 14.8223 s
+    assert lip.r[k_new].max() < r_max < lip.q[k_new, 2]
+    assert cab_g[:k_new].max() < 0.25  # noqa: PLR2004  (measured 0.115 g)
+    assert cab_g[k_new:k_old].max() > 0.33  # noqa: PLR2004  (measured 0.616 g: the spike the old alarm missed)
+    # the alarm stamp is the response metric's impact time on the twin's own states
+    res = response(single, t, states, np.vstack([o.acc for o in outs]), np.zeros((t.size, 2)))
+    assert res.impact_time_s == first.stamp and res.impact_bowl == "upper"
 
 
 def test_moderate_run_raises_nothing(moderate_test) -> None:  # type: ignore[no-untyped-def]
