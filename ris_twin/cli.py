@@ -64,8 +64,8 @@ def motion_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 
 def _print_summary(s: dict, out: dict[str, str]) -> None:
-    imp = f"yes, at {s['impact_time_s']:.3f} s (bearing {s['impact_bearing']}, cabinet {s['impact_cabinet']})" \
-        if s["impact"] else "no"
+    imp = (f"yes, at {s['impact_time_s']:.3f} s (bearing {s['impact_bearing']}, {s['impact_bowl']} bowl's lip, "
+           f"cabinet {s['impact_cabinet']})") if s["impact"] else "no"
     per = "n/a (fewer than one free cycle)" if s["period_s"] is None else \
         f"{s['period_s']:.3f} s, damping ratio {100 * s['damping_ratio']:.2f} %"
     print(f"{s['motion']} at {s['scale_percent']:g} % ({s['pga_g']:.3f} g PGA), {s['direction_deg']:g} deg, "

@@ -74,6 +74,7 @@ def summary_dict(res: RunResult, *, solver: str, wall_time_s: float) -> dict[str
         "impact_time_s": _num(r.impact_time_s),
         "impact_bearing": r.impact_bearing,
         "impact_cabinet": r.impact_cabinet,
+        "impact_bowl": r.impact_bowl,
         "period_s": _num(res.period_s),
         "damping_ratio": _num(res.damping_ratio),
         "free_response_from_s": res.free_from_s,
@@ -93,6 +94,7 @@ def summary_dict(res: RunResult, *, solver: str, wall_time_s: float) -> dict[str
         "a_max_per_cabinet_g": list(r.a_max_per_cabinet_g),
         "d_max_per_bearing_m": list(r.d_max_per_bearing_m),
         "r_max_per_bearing_m": list(r.r_max_per_bearing_m),
+        "q_max_per_bearing_m": list(r.q_max_per_bearing_m),
         "integration_wall_time_s": res.trajectory.wall_time_s,
         "wall_time_s": wall_time_s,
     }

@@ -42,3 +42,4 @@ def test_summary_has_the_contract_fields():
                 "n_cabinets", "solver", "wall_time_s"):
         assert key in s
     assert s["n_cabinets"] == 1 and s["impact"] is False and s["impact_time_s"] is None
+    assert s["impact_bowl"] is None and len(s["q_max_per_bearing_m"]) == len(s["r_max_per_bearing_m"]) == 4

@@ -114,7 +114,8 @@ def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -
         r = response(params, rows[:, 0], rows[:, 1:1 + ns], rows[:, i_acc:i_acc + 3], np.zeros((rows.shape[0], 2)))
         cab = rows[:, i_acc + 3:].reshape(rows.shape[0], -1, 2)  # the twin's eq 5.6 total accelerations
         a_max_g = float(np.sqrt((cab**2).sum(axis=2)).max() / params.gravity)
-        hit = f"yes, at t = {r.impact_time_s:.4f} s (bearing {r.impact_bearing})" if r.impact else "no"
+        hit = f"yes, at t = {r.impact_time_s:.4f} s (bearing {r.impact_bearing}, {r.impact_bowl} bowl)" if r.impact \
+            else "no"
         echo(f"summary: {rows.shape[0]} samples, t = {rows[0, 0]:.4f} .. {rows[-1, 0]:.4f} s; a_max = "
              f"{a_max_g:.4f} g, d_max = {r.d_max_m:.4f} m, theta_max = {r.theta_max_rad:.5f} rad, impact: {hit}")
     raised = sorted({(k, lv) for k, lv, _s, _m in runner.raised})
