@@ -3,9 +3,10 @@
 Definition used here (the thesis' "break point"): within one configuration (motion, N, e, direction)
 the trials are ordered by scale; the *break scale* is the largest tested scale such that it and
 every lower tested scale meet the displacement capacity criterion (status is not ``impact``:
-d_max < 18 cm and no ball past the lip). Equivalently, the scale one grid step below the first
-impact. A later scale that happens to be impact-free again (post-impact chaos, or the record's
-nonlinear response) does not raise it: a design chart must be safe for every lower intensity.
+d_max < 18 cm and no ball past the lip of either of its bowls, ``model.LipOffsets``). Equivalently,
+the scale one grid step below the first impact. A later scale that happens to be impact-free again
+(post-impact chaos, or the record's nonlinear response) does not raise it: a design chart must be
+safe for every lower intensity.
 If the lowest tested scale already impacts, the break scale is 0. If no tested scale impacts the
 value is the largest tested scale and ``censored`` is True (the true limit lies above the grid).
 """

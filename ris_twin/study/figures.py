@@ -1,7 +1,7 @@
 """Figures of the sweep: peak responses vs scaling (thesis Figs 5.7-5.10) and Fig 5.11 curves.
 
-Markers follow the thesis' colour code: red = impact (d_max >= 18 cm or a ball past the lip),
-yellow = a_max > 0.3 g, white = operational.
+Markers follow the thesis' colour code: red = impact (d_max >= 18 cm or a ball past the lip of its
+lower or upper bowl), yellow = a_max > 0.3 g, white = operational.
 """
 from __future__ import annotations
 

@@ -28,8 +28,9 @@ log = logging.getLogger(__name__)
 
 RESULT_COLUMNS = ["trial_id", "motion", "scale", "n_cabinets", "ecc_m", "direction_deg", "dt",
                   "a_max_g", "d_max_m", "theta_max_rad", "impact", "impact_time_s", "impact_bearing",
-                  "status"]
-"""Columns of results.csv / results.parquet, one row per trial."""
+                  "impact_bowl", "status"]
+"""Columns of results.csv / results.parquet, one row per trial. ``impact`` is a ball past the lip of its
+lower or upper bowl (``model.LipOffsets``); ``impact_bowl`` says which (empty without impact)."""
 
 D_CAPACITY_M = 0.18
 """Bearing displacement capacity (thesis Ch. 5.5.2: 2 x r_max = 18 cm)."""
@@ -38,7 +39,7 @@ A_LIMIT_G = 0.3
 
 
 def classify(d_max_m: float, a_max_g: float, impact: bool) -> str:
-    """Thesis colour code: ``impact`` (red: d_max >= 18 cm or a ball past the lip), ``accel`` (yellow:
+    """Thesis colour code: ``impact`` (red: d_max >= 18 cm or a ball past a lip), ``accel`` (yellow:
     a_max > 0.3 g) or ``ok`` (white: operational)."""
     if impact or d_max_m >= D_CAPACITY_M:
         return "impact"
@@ -55,7 +56,7 @@ def _row(trial: Trial, r: Response) -> dict[str, Any]:
             "n_cabinets": trial.n_cabinets, "ecc_m": trial.ecc_m, "direction_deg": trial.direction_deg,
             "dt": trial.dt, "a_max_g": r.a_max_g, "d_max_m": r.d_max_m, "theta_max_rad": r.theta_max_rad,
             "impact": r.impact, "impact_time_s": r.impact_time_s, "impact_bearing": r.impact_bearing,
-            "status": classify(r.d_max_m, r.a_max_g, r.impact)}
+            "impact_bowl": r.impact_bowl, "status": classify(r.d_max_m, r.a_max_g, r.impact)}
 
 
 def run_chunk(base: PlatformParams, trials: Sequence[Trial], ag: np.ndarray, motion_dt: float

@@ -41,6 +41,7 @@ def _parse(rec: dict[str, str]) -> dict[str, Any]:
     out["impact"] = rec["impact"] == "True"
     out["impact_time_s"] = float(rec["impact_time_s"]) if rec["impact_time_s"] else math.nan
     out["impact_bearing"] = int(rec["impact_bearing"]) if rec["impact_bearing"] else pd.NA
+    out["impact_bowl"] = rec["impact_bowl"] or None
     return out
 
 
@@ -48,7 +49,8 @@ def read_partial(path: Path) -> dict[str, dict[str, Any]]:
     """Finished rows by trial id (last one wins); missing file -> empty.
 
     Raises:
-        StudyError: the file exists but its header is not the results header.
+        StudyError: the file exists but its header is not the results header (for example a log written
+            before the ``impact_bowl`` column, whose impacts tested the lower bowl only: not resumable).
     """
     if not path.is_file():
         return {}
@@ -59,7 +61,8 @@ def read_partial(path: Path) -> dict[str, dict[str, Any]]:
         if header is None:
             return {}
         if header != RESULT_COLUMNS:
-            raise StudyError(str(path), header, f"is not a sweep partial log (header must be {RESULT_COLUMNS})")
+            raise StudyError(str(path), header, f"is not a partial log of this sweep version (header must be "
+                                                f"{RESULT_COLUMNS}); move it away to run the trials again")
         for rec in reader:
             if len(rec) != len(RESULT_COLUMNS):
                 continue  # torn line

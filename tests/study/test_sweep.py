@@ -47,6 +47,8 @@ def test_small_sweep_contract(sweep_parser: argparse.ArgumentParser, short_recor
     assert (df["n_cabinets"] == 2).all() and (df["ecc_m"] == 0.24).all() and (df["direction_deg"] == 90.0).all()
     assert df["d_max_m"].iloc[1] > df["d_max_m"].iloc[0] > 0
     assert df["theta_max_rad"].iloc[0] > 0  # eccentric, side-to-side: rotation
+    assert set(df.loc[df["impact"], "impact_bowl"]) <= {"lower", "upper"}
+    assert df.loc[~df["impact"], "impact_bowl"].isna().all()
     pq = pd.read_parquet(out / "results.parquet")
     assert pq["a_max_g"].tolist() == df["a_max_g"].tolist()
     assert (out / "performance_curves.csv").is_file()
@@ -117,3 +119,34 @@ def test_empty_dir_motion(tmp_path: Path, sweep_parser: argparse.ArgumentParser,
     assert "--motion" in capsys.readouterr().err
     with pytest.raises(StudyError, match="--motion.*cannot load"):
         load_motions(f"file:{tmp_path / 'missing.csv'}")
+
+
+def test_partial_log_without_impact_bowl_is_refused(tmp_path: Path) -> None:
+    """A log of the sweep before the upper-bowl test (no ``impact_bowl`` column) is not resumed."""
+    from ris_twin.study.store import read_partial
+
+    old = [c for c in RESULT_COLUMNS if c != "impact_bowl"]
+    (tmp_path / PARTIAL_NAME).write_text(",".join(old) + "\n")
+    with pytest.raises(StudyError, match=r"partial.csv.*is not a partial log of this sweep version.*move it away"):
+        read_partial(tmp_path / PARTIAL_NAME)
+
+
+def test_a_trial_decided_by_the_upper_bowl() -> None:
+    """VERTEQ-II-like 60 %, N = 2, e = 12 cm, side-to-side, 2 ms: bearing 1 passes its upper bowl's lip at
+    12.816 s while every |r_i| stays below r_max (the |r|-only test found no impact in this trial; it
+    was red by d_max = 0.18027 m >= 18 cm only)."""
+    import numpy as np
+
+    from ris_twin.model import Excitation, PlatformParams, bearing_positions, lip_offsets, simulate
+    from ris_twin.study import Trial
+    from ris_twin.study.inputs import table_components
+
+    m = load_motions("verteq2")[0]
+    trial = Trial(m.name, 60.0, 2, 0.12, 90.0, 0.002)
+    (row,) = runner.run_chunk(PlatformParams(), [trial], np.asarray(m.ag), m.dt)
+    assert row["impact"] and row["impact_bowl"] == "upper" and row["impact_bearing"] == 1
+    assert row["impact_time_s"] == pytest.approx(12.816, abs=0.004) and row["status"] == "impact"
+    p = runner.trial_params(PlatformParams(), trial)
+    tr = simulate(p, Excitation(m.dt, table_components(np.asarray(m.ag), 60.0, 90.0)), solver="realtime", dt=0.002)
+    lip = lip_offsets(tr.states, bearing_positions(p))
+    assert lip.r.max() < p.bowl.r_max < lip.q.max()
