@@ -2,7 +2,8 @@
 
 Entities (timeline ``time`` = sample stamp in s; SI except ``*_g`` and the loop's mm / % g):
 ``plots/displacement/{u_long,u_trans}`` (twin) and ``.../{u_long,u_trans}_measured``,
-``plots/rotation/{theta,theta_measured}`` (rad), ``plots/balls/r_i`` and ``plots/balls/r_max``,
+``plots/rotation/{theta,theta_measured}`` (rad), ``plots/balls/ball_i`` (max(|r_i|, |q_i|), the ball's
+offset from the centre of the nearer-to-lip of its two bowls) and ``plots/balls/r_max``,
 ``plots/balls/impacts``, ``plots/cabinet_accel/a_j_g`` with ``plots/cabinet_accel/limit_*``,
 ``plots/table/{d_long,d_trans}`` (m) and ``plots/table/{a_long,a_trans}_g``,
 ``plots/platform_accel/{a_long,a_long_measured}_g``, ``loop/path``, ``loop/axes`` and ``loop/now`` (2D loop:
@@ -142,9 +143,10 @@ def log_series(sink: SeriesSink, twin: History | None, meas: History | None, tab
              src.t, src.u_trans, 1.0)
         send(f"plots/rotation/theta{sfx}", f"theta ({who}) [rad]", col, src.t, src.theta)
         send(f"plots/platform_accel/a_long{sfx}_g", f"a_long platform ({who}) [g]", col, src.t, src.a_long / gravity)
-    if twin is not None and twin.r_norm is not None:
-        for i in range(twin.r_norm.shape[1]):
-            send(f"plots/balls/r_{i + 1}", f"|r_{i + 1}| [m]", _PALETTE[i % len(_PALETTE)], twin.t, twin.r_norm[:, i])
+    if twin is not None and (lip := twin.lip) is not None:
+        for i in range(lip.shape[1]):
+            send(f"plots/balls/ball_{i + 1}", f"ball {i + 1}: max(|r|, |q|) [m]", _PALETTE[i % len(_PALETTE)], twin.t,
+                 lip[:, i])
     if twin is not None and twin.cab_g is not None:
         for j in range(twin.cab_g.shape[1]):
             send(f"plots/cabinet_accel/a_{j + 1}_g", f"|a_{j + 1}| cabinet {j + 1} [g]", _PALETTE[j % len(_PALETTE)],
@@ -202,8 +204,8 @@ class LoopSink:
         sub = pts[first::self.path_stride]
         ok = np.isfinite(sub).all(axis=1)
         self._parts.append(sub[ok])
-        if self.r_max is not None and hist.r_norm is not None:
-            self._inside.append((hist.r_norm[first::self.path_stride].max(axis=1) <= self.r_max)[ok])
+        if self.r_max is not None and (lip := hist.lip) is not None:
+            self._inside.append((lip[first::self.path_stride].max(axis=1) <= self.r_max)[ok])
         else:
             self._inside.append(np.ones(int(ok.sum()), dtype=bool))
         if frames.size:

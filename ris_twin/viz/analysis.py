@@ -136,13 +136,13 @@ def analyze_run(run: RunData, *, replay: bool = False) -> Analysis:
                  "scale_percent": (run.info or {}).get("scale_percent"), "pulse": bool(pulse),
                  "longitudinal_axis": e_l.tolist()},
         "peaks": {k: peaks(h, g) for k, h in hist.items()},
-        "table_peaks": {"d_long_m": _nanmax_abs(tm.data[:, 1:3] @ e_l), "a_long_g": _nanmax_abs(tm.data[:, 3:5] @ e_l) / g},
+        "table_peaks": {"d_long_m": _nanmax_abs(tm.data[:, 1:3] @ e_l), "a_long_g": None if (a_pk := _nanmax_abs(tm.data[:, 3:5] @ e_l)) is None else a_pk / g},
     }
     first: dict[str, float | None] = {}
     for k in ("twin", "predicted"):
         h = hist.get(k)
-        if h is not None and h.r_norm is not None:
-            idx, _b = impacts_of(h.t, h.r_norm, run.params.bowl.r_max)
+        if h is not None and (lip := h.lip) is not None:
+            idx, _b = impacts_of(h.t, lip, run.params.bowl.r_max)
             first[k] = float(h.t[idx[0]]) if idx.size else None
     meas_imp = [a.t for a in run.alarms if a.kind == "measured_impact" and a.level > 0]
     first["measured_alarm"] = float(meas_imp[0]) if meas_imp else None

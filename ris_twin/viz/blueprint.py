@@ -45,7 +45,7 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
     ]
     if twin:
         plots += [
-            rrb.TimeSeriesView(origin="plots/balls", name="Ball radii |r_i| vs lip r_max [m]"),
+            rrb.TimeSeriesView(origin="plots/balls", name="Balls: max(|r_i|, |q_i|) (lower, upper bowl) vs lip r_max [m]"),
             rrb.TimeSeriesView(origin="plots/cabinet_accel", name="Cabinet |a_j| [g] vs 0.25/0.30/0.33 g (zoom out for impacts)",
                                axis_y=rrb.ScalarAxis(range=(0.0, 0.6))),
         ]

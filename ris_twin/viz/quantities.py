@@ -30,7 +30,8 @@ class History:
 
     Attributes:
         t: (k,) s. u_long, u_trans: (k,) m. theta: (k,) rad. a_long, a_trans: (k,) platform total
-        acceleration (m/s^2), NaN when unknown. r_norm: (k, n) ball radii |r_i| (m) or None.
+        acceleration (m/s^2), NaN when unknown. r_norm: (k, n) ball radii |r_i| in the lower bowls
+        (m) or None. q_norm: (k, n) |q_i| = |p_i - r_i| in the upper bowls (m) or None.
         cab_g: (k, N) cabinet total accelerations |a_j| in g (eq 5.6) or None. u: (k, 2) u in table
         axes. r: (k, n, 2) ball displacements or None.
     """
@@ -46,6 +47,15 @@ class History:
     r_norm: NDArray[np.float64] | None = None
     cab_g: NDArray[np.float64] | None = None
     d_bearing: NDArray[np.float64] | None = None
+    q_norm: NDArray[np.float64] | None = None
+
+    @property
+    def lip(self) -> NDArray[np.float64] | None:
+        """(k, n) max(|r_i|, |q_i|): a ball is past a lip when it exceeds r_max (the model's impact
+        criterion, :class:`ris_twin.model.LipOffsets`); |r_i| alone when |q_i| is unknown."""
+        if self.r_norm is None or self.q_norm is None:
+            return self.r_norm
+        return np.maximum(self.r_norm, self.q_norm)
 
 
 def _table_acc(run: RunData, t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -76,12 +86,10 @@ def twin_history(run: RunData, stride: int = 1, *, bearing_distances: bool = Fal
                                                            if stride > 1 else _table_acc(run, t))
     i_a = c.index("a_1x")
     cab = data[:, i_a:i_a + 2 * p.n_cabinets].reshape(-1, p.n_cabinets, 2)
-    d_b = None
-    if bearing_distances:
-        pvec, _q, _r = bearing_kinematics(data[:, 1:1 + p.n_states], bearing_positions(p))
-        d_b = np.sqrt((pvec * pvec).sum(axis=2))
+    pvec, qvec, _r = bearing_kinematics(data[:, 1:1 + p.n_states], bearing_positions(p))
+    d_b = np.sqrt((pvec * pvec).sum(axis=2)) if bearing_distances else None
     return History(t, u @ e_l, u @ e_t, theta, acc @ e_l, acc @ e_t, u, r, np.sqrt((r * r).sum(axis=2)),
-                   np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b)
+                   np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b, np.sqrt((qvec * qvec).sum(axis=2)))
 
 
 def measured_history(run: RunData, stride: int = 1, *, prefer_topic: bool = False, start: int = 0) -> History | None:

@@ -18,6 +18,7 @@ import numpy as np
 import rerun as rr
 
 from ris_twin.model import bearing_positions
+from ris_twin.model.dynamics import BOWL_TIE_M
 from ris_twin.viz import _scene3d as scene
 from ris_twin.viz._series import LoopSink, SeriesSink, log_limits, log_series, time_column
 from ris_twin.viz.blueprint import default_blueprint
@@ -28,6 +29,7 @@ from ris_twin.viz.run_data import RunStream
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from ris_twin.viz.quantities import History
     from ris_twin.viz.run_data import Alarm
 
 __all__ = ["ImpactDetector", "RrdReport", "bag_to_rrd", "impacts_of", "log_alarms", "rerun_binary"]
@@ -75,7 +77,8 @@ def rerun_binary() -> str:
 
 
 class ImpactDetector:
-    """Impacts, sample by sample across windows: a ball passing the lip (``|r_i| > r_max``) after at
+    """Impacts, sample by sample across windows: a ball passing a lip (its offset max(|r_i|, |q_i|)
+    > r_max, :class:`ris_twin.model.LipOffsets`; any (k, n) offsets can be fed) after at
     least ``quiet_s`` inside it (a ball chattering on the lip is one impact). The state carried is,
     per bearing, whether the last sample was past the lip and when it last came back inside."""
 
@@ -119,6 +122,13 @@ def _stride(rate: float, want: float | None) -> int:
     if want is None or want <= 0 or want >= rate:
         return 1
     return max(1, round(rate / want))
+
+
+def _impact_text(twin: History, k: int, i: int, r_max: float) -> str:
+    assert twin.r_norm is not None  # noqa: S101 - only called with the twin's ball radii
+    r, q = float(twin.r_norm[k, i]), float(twin.q_norm[k, i]) if twin.q_norm is not None else -1.0
+    which, name, v = ("upper", "q", q) if q > r + BOWL_TIE_M else ("lower", "r", r)
+    return f"[impact] ball of bearing {i + 1} passed the {which} bowl's lip (|{name}| = {v:.4f} m > r_max = {r_max:g} m)"
 
 
 def _focus(peak: tuple[float, float], impacts: NDArray[np.float64], t_range: tuple[float, float], half_s: float = 2.0
@@ -231,14 +241,13 @@ def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spaw
         if meas is not None and meas.t.size:
             scene.log_platform(rec, "world/table/platform_measured", meas.t, np.column_stack([meas.u, meas.theta]))
             rows["world/table/platform_measured"] = rows.get("world/table/platform_measured", 0) + int(meas.t.size)
-        if twin is not None and twin.r is not None and twin.r_norm is not None:
-            k, i = detector.update(twin.t, twin.r_norm)
+        if twin is not None and twin.r is not None and (lip := twin.lip) is not None:
+            k, i = detector.update(twin.t, lip)
             if k.size:
                 imp_t.append(twin.t[k])
-                imp_r.append(twin.r_norm[k, i])
+                imp_r.append(lip[k, i])
                 scene.log_impacts(rec, twin.t[k], xi[i] + twin.r[k, i], i + 1)
-                extra += [(float(twin.t[a]), "ERROR", f"[impact] ball of bearing {b + 1} passed the bowl lip "
-                           f"(|r| = {twin.r_norm[a, b]:.4f} m > r_max = {p.bowl.r_max:g} m)") for a, b in zip(k, i)]
+                extra += [(float(twin.t[a]), "ERROR", _impact_text(twin, a, b, p.bowl.r_max)) for a, b in zip(k, i)]
         src = twin if twin is not None else meas
         if src is not None and src.t.size:
             un = np.hypot(src.u[:, 0], src.u[:, 1])

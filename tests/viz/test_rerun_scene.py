@@ -29,7 +29,7 @@ def test_rrd_verifies_and_holds_the_entities(eq_bag: Path, eq_test, tmp_path: Pa
     n = len(eq_test)
     assert rep.samples == n
     assert rep.rows["plots/displacement/u_long"] == n
-    assert rep.rows["plots/balls/r_1"] == n
+    assert rep.rows["plots/balls/ball_1"] == n
     assert rep.frames == len(range(0, n, round(1024 / 30)))
     stats = _stats(rep.rrd_path)
     for ent in ("/world/table", "/world/table/platform", "/world/table/platform/cabinets", "/world/table/bowls",
