@@ -14,7 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 from ris_twin.model import Excitation, RealTimeStepper, load_preset, simulate
 from ris_twin.motion import components, verteq2

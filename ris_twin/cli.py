@@ -5,7 +5,6 @@ The only module (with the node mains) that writes to stdout.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from collections.abc import Sequence

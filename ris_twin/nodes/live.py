@@ -10,7 +10,6 @@ import argparse
 import math
 import re
 import signal
-import sys
 import tempfile
 import threading
 import time

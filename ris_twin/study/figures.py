@@ -9,7 +9,6 @@ import logging
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 __all__ = ["write_figures", "peak_figure", "curves_figure", "direction_label"]

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ris_twin.model import bearing_positions
-from ris_twin.model.dynamics import bearing_kinematics
+from ris_twin.model.dynamics import LipOffsets, bearing_kinematics, lip_offsets
 from ris_twin.viz.run_data import measured_pose_of
 
 if TYPE_CHECKING:
@@ -51,11 +51,11 @@ class History:
 
     @property
     def lip(self) -> NDArray[np.float64] | None:
-        """(k, n) max(|r_i|, |q_i|): a ball is past a lip when it exceeds r_max (the model's impact
-        criterion, :class:`ris_twin.model.LipOffsets`); |r_i| alone when |q_i| is unknown."""
+        """(k, n) max(|r_i|, |q_i|) (:attr:`ris_twin.model.LipOffsets.offset`): a ball is past a lip
+        when it exceeds r_max; |r_i| alone when |q_i| is unknown."""
         if self.r_norm is None or self.q_norm is None:
             return self.r_norm
-        return np.maximum(self.r_norm, self.q_norm)
+        return LipOffsets(self.r_norm, self.q_norm).offset
 
 
 def _table_acc(run: RunData, t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -86,10 +86,14 @@ def twin_history(run: RunData, stride: int = 1, *, bearing_distances: bool = Fal
                                                            if stride > 1 else _table_acc(run, t))
     i_a = c.index("a_1x")
     cab = data[:, i_a:i_a + 2 * p.n_cabinets].reshape(-1, p.n_cabinets, 2)
-    pvec, qvec, _r = bearing_kinematics(data[:, 1:1 + p.n_states], bearing_positions(p))
-    d_b = np.sqrt((pvec * pvec).sum(axis=2)) if bearing_distances else None
-    return History(t, u @ e_l, u @ e_t, theta, acc @ e_l, acc @ e_t, u, r, np.sqrt((r * r).sum(axis=2)),
-                   np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b, np.sqrt((qvec * qvec).sum(axis=2)))
+    states, xi = data[:, 1:1 + p.n_states], bearing_positions(p)
+    lips = lip_offsets(states, xi)  # the model's impact criterion: |r_i| and |q_i|
+    d_b = None
+    if bearing_distances:
+        pvec, _q, _r = bearing_kinematics(states, xi)
+        d_b = np.sqrt((pvec * pvec).sum(axis=2))
+    return History(t, u @ e_l, u @ e_t, theta, acc @ e_l, acc @ e_t, u, r, lips.r,
+                   np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b, lips.q)
 
 
 def measured_history(run: RunData, stride: int = 1, *, prefer_topic: bool = False, start: int = 0) -> History | None:

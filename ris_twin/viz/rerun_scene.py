@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import rerun as rr
 
-from ris_twin.model import bearing_positions
-from ris_twin.model.dynamics import BOWL_TIE_M
+from ris_twin.model import LipOffsets, bearing_positions
 from ris_twin.viz import _scene3d as scene
 from ris_twin.viz._series import LoopSink, SeriesSink, log_limits, log_series, time_column
 from ris_twin.viz.blueprint import default_blueprint
@@ -125,9 +124,13 @@ def _stride(rate: float, want: float | None) -> int:
 
 
 def _impact_text(twin: History, k: int, i: int, r_max: float) -> str:
+    """The alarms-log row of an impact: the bearing, the bowl whose lip the ball passed, its offset."""
     assert twin.r_norm is not None  # noqa: S101 - only called with the twin's ball radii
-    r, q = float(twin.r_norm[k, i]), float(twin.q_norm[k, i]) if twin.q_norm is not None else -1.0
-    which, name, v = ("upper", "q", q) if q > r + BOWL_TIE_M else ("lower", "r", r)
+    r = float(twin.r_norm[k, i])
+    if twin.q_norm is None or LipOffsets(twin.r_norm, twin.q_norm).bowl(k, i) == "lower":
+        which, name, v = "lower", "r", r
+    else:
+        which, name, v = "upper", "q", float(twin.q_norm[k, i])
     return f"[impact] ball of bearing {i + 1} passed the {which} bowl's lip (|{name}| = {v:.4f} m > r_max = {r_max:g} m)"
 
 
