@@ -4,7 +4,7 @@ No rclpy here: ROS message definitions are used only as schema text; nodes build
 """
 from ris_twin.io.blocks import SAMPLE_LABEL, decode_block, encode_block, fill_float64_multiarray
 from ris_twin.io.contract import BLOCK_TYPE, QosSpec, TopicContract, TopicSpec, load_contract
-from ris_twin.io.errors import BagError, BlockError, ContractError, IoError
+from ris_twin.io.errors import BagError, BlockError, ContractError, IoError, MissingTopicsError
 from ris_twin.io.mcap_reader import BagReader, BagTopic, bag_files, open_bag
 from ris_twin.io.mcap_writer import BagWriter
 from ris_twin.io.recover import RecoverReport, recover_bag
@@ -13,6 +13,7 @@ __all__ = [
     "BLOCK_TYPE",
     "SAMPLE_LABEL",
     "BagError",
+    "MissingTopicsError",
     "BagReader",
     "BagTopic",
     "BagWriter",

@@ -5,9 +5,11 @@ Each reads like the base, ``field = value (source): rule``, e.g.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 from ris_twin.errors import RisTwinError
 
-__all__ = ["BagError", "BlockError", "ContractError", "IoError"]
+__all__ = ["BagError", "BlockError", "ContractError", "IoError", "MissingTopicsError"]
 
 
 class IoError(RisTwinError):
@@ -24,3 +26,21 @@ class BlockError(IoError):
 
 class BagError(IoError):
     """An MCAP bag that cannot be written, read or recovered (names the file and, when known, the offset)."""
+
+
+class MissingTopicsError(BagError):
+    """The bag lacks topics a command needs; lists what it holds.
+
+    Args:
+        missing: the topic names needed and absent.
+        present: topic name -> ROS type of what the bag holds.
+        source: the bag path.
+        purpose: what they were needed for (e.g. ``ris-twin analyze``).
+    """
+
+    def __init__(self, missing: Sequence[str], present: Mapping[str, str], source: str, purpose: str) -> None:
+        have = ", ".join(f"{k} ({v})" for k, v in sorted(present.items())) or "nothing"
+        super().__init__("topics", list(missing), f"missing from the bag, needed by {purpose}; the bag holds: {have}",
+                         source)
+        self.missing = tuple(missing)
+        self.present = dict(present)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from ris_twin.errors import RisTwinError
 from ris_twin.model import bearing_positions
 from ris_twin.nodes._align import InputAligner, StreamError
-from ris_twin.nodes._info import parse_info
+from ris_twin.twin.test_info import parse_info
 from ris_twin.twin import AlarmEvent, TwinConfig, TwinEngine, default_layout
 
 if TYPE_CHECKING:

@@ -23,7 +23,7 @@ from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
 from ris_twin.model import response
 from ris_twin.motion.synthetic import write_csv
-from ris_twin.nodes._info import platform_dict
+from ris_twin.twin.test_info import platform_dict
 from ris_twin.nodes._procs import Child, live_env, write_params
 from ris_twin.nodes._runner import RunnerNode
 

@@ -82,13 +82,13 @@ def read_record_bag(path: str | Path) -> FreeResponseRecord:
 def read_bag(path: str | Path) -> tuple[FreeResponseRecord, float]:
     """A pulse record and its loading direction (deg) from an MCAP log of the live pipeline.
 
-    The bag is read with ``ris_twin.viz.run_data`` (the one reader of a recorded test; it belongs
-    with io and will move there).
+    The bag is read with ``ris_twin.twin.recorded``, the one reader of a recorded test (also used by
+    ``ris-twin view`` and ``analyze``).
 
     Raises:
         CalibrationError: the bag lacks the table motion or the string pots, or cannot be read.
     """
-    from ris_twin.viz.run_data import load_run, measured_pose_of
+    from ris_twin.twin.recorded import load_run, measured_pose_of
 
     try:
         run = load_run(path, purpose="ris-twin calibrate")

@@ -31,7 +31,7 @@ _WHERE = {
     "Analysis": "analysis", "analyze_run": "analysis", "default_blueprint": "blueprint",
     "add_analyze_arguments": "commands", "add_view_arguments": "commands", "run_analyze_cli": "commands",
     "run_view_cli": "commands", "MissingTopicsError": "errors", "VizError": "errors", "RrdReport": "rerun_scene",
-    "bag_to_rrd": "rerun_scene", "RunData": "run_data", "load_run": "run_data", "write_test_bag": "testbag",
+    "bag_to_rrd": "rerun_scene", "RunData": "ris_twin.twin.recorded", "load_run": "ris_twin.twin.recorded", "write_test_bag": "testbag",
 }
 
 
@@ -40,4 +40,4 @@ def __getattr__(name: str) -> Any:
     if mod is None:
         msg = f"module 'ris_twin.viz' has no attribute {name!r}"
         raise AttributeError(msg)
-    return getattr(importlib.import_module(f"ris_twin.viz.{mod}"), name)
+    return getattr(importlib.import_module(mod if "." in mod else f"ris_twin.viz.{mod}"), name)

@@ -71,7 +71,7 @@ def run_analyze_cli(args: argparse.Namespace) -> int:
     """Analyse the bag; write DIR/report.md, report.json and figures; print a short summary."""
     from ris_twin.viz.analysis import analyze_run
     from ris_twin.viz.report import write_report
-    from ris_twin.viz.run_data import load_run
+    from ris_twin.twin.recorded import load_run
 
     start = time.perf_counter()
     out = Path(args.out) if args.out else Path(args.bag).with_name(Path(args.bag).stem + "_analysis")

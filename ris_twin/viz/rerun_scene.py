@@ -23,13 +23,13 @@ from ris_twin.viz._series import LoopSink, SeriesSink, log_limits, log_series, t
 from ris_twin.viz.blueprint import default_blueprint
 from ris_twin.viz.errors import VizError
 from ris_twin.viz.quantities import measured_history, twin_history
-from ris_twin.viz.run_data import RunStream
+from ris_twin.twin.recorded import RunStream
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from ris_twin.viz.quantities import History
-    from ris_twin.viz.run_data import Alarm
+    from ris_twin.twin.recorded import Alarm
 
 __all__ = ["ImpactDetector", "RrdReport", "bag_to_rrd", "impacts_of", "log_alarms", "rerun_binary"]
 
@@ -161,7 +161,7 @@ def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spaw
                scene_rate_hz: float = 30.0, series_rate_hz: float | None = 1024.0, trail_s: float = 0.5,
                window_s: float = 20.0) -> RrdReport:
     """Convert a ris_twin bag into a Rerun recording, streaming: the bag is read and logged in
-    windows of ``window_s`` of sample time (:class:`ris_twin.viz.run_data.RunStream`), so memory is
+    windows of ``window_s`` of sample time (:class:`ris_twin.twin.recorded.RunStream`), so memory is
     one window, not the log; the decimations, trails and impact detection carry their state across
     windows, so the recording does not depend on the window length.
 

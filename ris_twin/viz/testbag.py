@@ -19,6 +19,7 @@ import numpy as np
 from ris_twin.io import BagWriter, load_contract
 from ris_twin.model import bearing_positions
 from ris_twin.twin import TwinEngine, state_names
+from ris_twin.twin.test_info import info_json
 from ris_twin.viz.errors import VizError
 
 if TYPE_CHECKING:
@@ -66,16 +67,8 @@ def _alarms(t: float, status: dict[str, AlarmEvent]) -> dict[str, Any]:
 
 
 def _info(test: SyntheticTest, motion: str, scale_percent: float) -> str:
-    import dataclasses
-    import json
-
-    def strip(d: dict[str, Any]) -> dict[str, Any]:
-        return {k: strip(v) if isinstance(v, dict) else v for k, v in d.items() if k != "source"}
-
-    doc = {"kind": "ris_twin/test_info", "version": 1, "status": "running", "source": "synthetic",
-           "platform": strip(dataclasses.asdict(test.params)), "direction_deg": test.direction_deg,
-           "sample_rate_hz": test.rate_hz, "motion": motion, "scale_percent": scale_percent}
-    return json.dumps(doc, sort_keys=True)
+    return info_json(test.params, direction_deg=test.direction_deg, sample_rate_hz=test.rate_hz, motion=motion,
+                     scale_percent=scale_percent, status="running", source="synthetic")
 
 
 def _state_tick(w: BagWriter, out: OutputBlock, row: int, names: list[str], xi: np.ndarray, gravity: float,

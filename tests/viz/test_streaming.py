@@ -20,7 +20,7 @@ from ris_twin.twin import synthetic_test
 from ris_twin.viz import bag_to_rrd, load_run, write_test_bag
 from ris_twin.viz._series import SeriesSink, decimate
 from ris_twin.viz.rerun_scene import ImpactDetector, impacts_of
-from ris_twin.viz.run_data import RunStream, scan_run
+from ris_twin.twin.recorded import RunStream, scan_run
 
 
 @pytest.fixture(scope="module")

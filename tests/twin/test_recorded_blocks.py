@@ -4,7 +4,7 @@ from pathlib import Path
 from rosbags.typesys import Stores, get_typestore
 
 from ris_twin.io import decode_block, open_bag
-from ris_twin.viz.run_data import _block_shape
+from ris_twin.twin.recorded import _block_shape
 
 BAG = Path(__file__).resolve().parents[2] / "bags" / "pulse15_front-to-back.mcap"
 

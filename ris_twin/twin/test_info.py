@@ -1,6 +1,7 @@
 """The /ris/test_info JSON: what was tested (platform, motion, direction, rate), and the run status.
 
-Written by the table source (simulation) or taken from the replayed bag; read by the twin so that a
+Written by the table source (simulation) and the synthetic test bags, or taken from the replayed bag; read by
+the recorded-test reader (:mod:`ris_twin.twin.recorded`) and by the twin node so that a
 replay is twinned with the platform it was recorded with.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ from ris_twin.errors import RisTwinError
 from ris_twin.model import PlatformParams
 from ris_twin.model.params import params_from_dict
 
-__all__ = ["KIND", "info_json", "parse_info", "platform_dict", "with_status"]
+__all__ = ["KIND", "info_doc", "info_json", "parse_info", "platform_dict", "with_status"]
 
 KIND = "ris_twin/test_info"
 
@@ -47,10 +48,20 @@ def with_status(text: str, status: str) -> str:
     return json.dumps(doc, sort_keys=True)
 
 
+def info_doc(text: str) -> dict[str, Any] | None:
+    """The test_info JSON object, or None when the JSON is an array or a value.
+
+    Raises:
+        ValueError: the text is not JSON (the message says where).
+    """
+    doc = json.loads(text)
+    return doc if isinstance(doc, dict) else None
+
+
 def parse_info(text: str) -> tuple[PlatformParams, float, float] | None:
     """(platform, direction_deg, sample_rate_hz) from a test_info text, or None if it has none."""
     try:
-        doc = json.loads(text)
+        doc = info_doc(text) or {}
         return (params_from_dict(doc["platform"], source="/ris/test_info"), float(doc["direction_deg"]),
                 float(doc["sample_rate_hz"]))
     except (ValueError, KeyError, TypeError, RisTwinError):

@@ -11,10 +11,11 @@ bytes change, and of the alarms only the transitions are kept.
   one window, whatever the length of the log.
 
 A truncated or damaged bag yields what is readable, with the reader's message in ``warnings``.
+This is the one reader of a recorded test: ``ris-twin view`` and ``analyze`` (viz) and ``calibrate``
+(study) use it; the /ris/test_info format it parses is :mod:`ris_twin.twin.test_info`'s.
 """
 from __future__ import annotations
 
-import json
 import logging
 import math
 import struct
@@ -26,10 +27,11 @@ import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from ris_twin.errors import RisTwinError
-from ris_twin.io import BagError, decode_block, load_contract, open_bag
+from ris_twin.io import BagError, MissingTopicsError, decode_block, load_contract, open_bag
 from ris_twin.model import load_preset
 from ris_twin.model.params import params_from_dict
-from ris_twin.viz.errors import MissingTopicsError, VizError
+from ris_twin.twin.errors import TwinError
+from ris_twin.twin.test_info import info_doc
 
 if TYPE_CHECKING:
     from collections.abc import Iterator
@@ -58,12 +60,12 @@ class Block:
         """One column (a view), by name.
 
         Raises:
-            VizError: no such column.
+            TwinError: no such column.
         """
         try:
             return self.data[:, self.columns.index(name)]
         except ValueError:
-            raise VizError("column", name, f"not in the block's columns {list(self.columns)}") from None
+            raise TwinError("column", name, f"not in the block's columns {list(self.columns)}") from None
 
     def __len__(self) -> int:
         return int(self.data.shape[0])
@@ -149,10 +151,9 @@ def _level(raw: Any) -> int:
 
 def _parse_info(text: str, source: str) -> tuple[dict[str, Any] | None, list[str]]:
     try:
-        doc = json.loads(text)
+        return info_doc(text), []
     except ValueError as exc:
         return None, [f"{source} /ris/test_info is not JSON ({exc}); using the single preset"]
-    return (doc if isinstance(doc, dict) else None), []
 
 
 def _alarm_transitions(msg: Any, last: dict[str, tuple[int, str]], alarms: list[Alarm]) -> None:
@@ -292,17 +293,14 @@ def _names() -> dict[str, str]:
 
 
 def _open(path: str | Path) -> Any:
-    try:
-        return open_bag(path, strict=True)
-    except BagError as exc:
-        raise VizError("bag", str(path), str(exc), str(path)) from None
+    return open_bag(path, strict=True)
 
 
 def scan_run(path: str | Path) -> RunScan:
     """The first walk alone (block shapes, stamp ranges, test_info, topics) of a bag.
 
     Raises:
-        VizError: no such bag.
+        BagError: no such bag.
     """
     return _scan_walk(_open(path), _names(), get_typestore(Stores.ROS2_JAZZY))
 
@@ -367,7 +365,7 @@ def _header_run(path: str | Path, topics: dict[str, str], info_text: str | None,
         params = params_from_dict(info["platform"], source=f"{src} /ris/test_info") if info and "platform" in info \
             else load_preset("single")
     except RisTwinError as exc:
-        raise VizError("/ris/test_info platform", info.get("platform") if info else None, str(exc), src) from None
+        raise TwinError("/ris/test_info platform", info.get("platform") if info else None, str(exc), src) from None
     rate = float(info.get("sample_rate_hz", 0.0)) if info else 0.0
     if not rate > 0 and t.size > 1 and (dt := float(np.median(np.diff(t)))) > 0:
         rate = 1.0 / dt
@@ -393,7 +391,7 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
 
     Raises:
         MissingTopicsError: a needed topic is absent (the message lists what the bag holds).
-        VizError: no such bag, or an unusable test_info.
+        BagError: no such bag. TwinError: an unusable test_info.
     """
     names = _names()
     src = str(path)
@@ -461,14 +459,14 @@ class RunStream:
         max_pending_s: cut anyway when this much (s) of rows waits for a stalled stream.
 
     Raises:
-        MissingTopicsError: a needed stream has no samples. VizError: no such bag, bad options,
+        MissingTopicsError: a needed stream has no samples. BagError: no such bag. TwinError: bad options,
         unusable test_info.
     """
 
     def __init__(self, path: str | Path, *, purpose: str = "ris-twin view", need: tuple[str, ...] = ("table_motion",),
                  window_s: float = 20.0, max_pending_s: float = 120.0) -> None:
         if not (window_s > 0 and max_pending_s >= window_s):
-            raise VizError("RunStream(window_s, max_pending_s)", (window_s, max_pending_s),
+            raise TwinError("RunStream(window_s, max_pending_s)", (window_s, max_pending_s),
                            "must be > 0 and max_pending_s >= window_s")
         self.path, self.window_s, self.max_pending_s = Path(path), float(window_s), float(max_pending_s)
         self._names = _names()
@@ -554,7 +552,7 @@ def measured_pose_of(run: RunData, stride: int = 1, *, prefer_topic: bool = Fals
         ``(t (k,), pose (k, 3) [u_x, u_y, theta])`` (s; m, m, rad), table axes.
     """
     from ris_twin.sensors import SensorError, measured_pose
-    from ris_twin.twin import default_layout
+    from ris_twin.twin.synthetic import default_layout
 
     mp = run.poses.get("measured_pose")
     if prefer_topic and mp is not None and len(mp):
