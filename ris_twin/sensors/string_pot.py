@@ -100,33 +100,47 @@ def pose_from_string_pots_approx(
     return u_long, v, np.arcsin(ratio)
 
 
+def _solve3(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """det(a) (m,) and the solutions x of a x = b (m, 3) of m 3x3 systems a (m, 3, 3), by the adjugate
+    (Cramer's rule); x is 0 where det is 0 or not finite. Written out because ``np.linalg.solve`` on
+    millions of 3x3 systems costs ~5x more (a LAPACK call per system); the Newton iteration corrects
+    the round-off of the last step either way."""
+    c = np.cross(a[:, [1, 2, 0], :], a[:, [2, 0, 1], :])  # c[:, i] = a[:, i+1] x a[:, i+2]: rows of adj(a)^T
+    det = np.einsum("mj,mj->m", a[:, 0, :], c[:, 0, :])
+    with np.errstate(all="ignore"):
+        x = np.einsum("mij,mi->mj", c, b) / det[:, None]
+    x[~np.isfinite(x).all(axis=1)] = 0.0
+    return det, x
+
+
 def _newton(layout: StringPotLayout, lengths: NDArray[np.float64], u_g: NDArray[np.float64],
             x: NDArray[np.float64], tol: float, max_iter: int) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Vectorised Newton on f_i = |d_i| - l_i over x = (u_x, u_y, theta) (k, 3); returns x and converged."""
+    """Vectorised Newton on f_i = |d_i| - l_i over x = (u_x, u_y, theta) (k, 3); returns x and converged.
+
+    Each iteration works on the samples still iterating only: a sample leaves after the step taken
+    when its residual fell below ``tol`` (that one extra step polishes x to round-off), or when its
+    Jacobian is singular (it would never move again). On a long record most samples converge in 3-4
+    steps, so the later iterations touch a few samples instead of all of them.
+    """
     x = x.copy()
-    done = np.zeros(len(x), dtype=bool)
+    idx = np.arange(len(x))  # the samples still iterating
     for _ in range(max_iter):
-        d, r_rho = _chords(layout, x[:, :2], x[:, 2], u_g)
+        if idx.size == 0:
+            break
+        xa = x[idx]
+        d, r_rho = _chords(layout, xa[:, :2], xa[:, 2], u_g[idx])
         norm = np.linalg.norm(d, axis=2)
-        f = norm - lengths
+        f = norm - lengths[idx]
         small = np.max(np.abs(f), axis=1) < tol
         n = d / norm[:, :, None]
-        jac = np.empty((len(x), 3, 3))
+        jac = np.empty((len(idx), 3, 3))
         jac[:, :, :2] = n
         jac[:, :, 2] = np.sum(n * perp(r_rho), axis=2)  # d|d|/dtheta = n . (J R rho)
-        with np.errstate(all="ignore"):
-            ok = np.abs(np.linalg.det(jac)) > 1e-14  # noqa: PLR2004
-            step = np.zeros_like(x)
-            if np.any(ok):
-                step[ok] = np.linalg.solve(jac[ok], -f[ok][:, :, None])[:, :, 0]
-        step[~ok] = 0.0
+        det, step = _solve3(jac, -f)
+        ok = np.abs(det) > 1e-14  # noqa: PLR2004
         step[:, 2] = np.clip(step[:, 2], -0.2, 0.2)
-        # One extra step after the residual is small polishes x to round-off.
-        x = np.where((done | ~ok)[:, None], x, x + step)
-        finished = done
-        done = done | (small & ok)
-        if np.all(finished | ~ok):
-            break
+        x[idx[ok]] = xa[ok] + step[ok]
+        idx = idx[ok & ~small]
     d, _ = _chords(layout, x[:, :2], x[:, 2], u_g)
     f = np.linalg.norm(d, axis=2) - lengths
     converged = np.all(np.isfinite(x), axis=1) & (np.max(np.abs(f), axis=1) < tol)

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ris_twin.model import bearing_positions
-from ris_twin.model.dynamics import LipOffsets, bearing_kinematics, lip_offsets
+from ris_twin.model.dynamics import LipOffsets, bearing_kinematics
 from ris_twin.twin.recorded import measured_pose_of
 
 if TYPE_CHECKING:
@@ -87,11 +87,9 @@ def twin_history(run: RunData, stride: int = 1, *, bearing_distances: bool = Fal
     i_a = c.index("a_1x")
     cab = data[:, i_a:i_a + 2 * p.n_cabinets].reshape(-1, p.n_cabinets, 2)
     states, xi = data[:, 1:1 + p.n_states], bearing_positions(p)
-    lips = lip_offsets(states, xi)  # the model's impact criterion: |r_i| and |q_i|
-    d_b = None
-    if bearing_distances:
-        pvec, _q, _r = bearing_kinematics(states, xi)
-        d_b = np.sqrt((pvec * pvec).sum(axis=2))
+    pvec, qvec, rvec = bearing_kinematics(states, xi)
+    lips = LipOffsets.from_vectors(rvec, qvec)  # the model's impact criterion: |r_i| and |q_i|
+    d_b = np.sqrt((pvec * pvec).sum(axis=2)) if bearing_distances else None
     return History(t, u @ e_l, u @ e_t, theta, acc @ e_l, acc @ e_t, u, r, lips.r,
                    np.sqrt((cab * cab).sum(axis=2)) / p.gravity, d_b, lips.q)
 
