@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import rerun as rr
 
+from ris_twin.viz._decimate import decimate, peak_indices
+
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
@@ -31,29 +33,6 @@ _PALETTE = [(70, 130, 220), (230, 110, 60), (80, 190, 120), (200, 80, 200), (220
 
 def _style(rec: rr.RecordingStream, path: str, name: str, color: tuple[int, int, int], width: float = 1.5) -> None:
     rr.log(path, rr.SeriesLines(colors=[color], names=[name], widths=[width]), static=True, recording=rec)
-
-
-def _peaks(v: NDArray[np.float64], stride: int) -> NDArray[np.int64]:
-    """Index of the largest |v| in every whole group of ``stride`` samples."""
-    m = v.size // stride * stride
-    return np.argmax(np.abs(v[:m]).reshape(-1, stride), axis=1) + np.arange(0, m, stride)
-
-
-def decimate(t: NDArray[np.float64], v: NDArray[np.float64], stride: int
-             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Peak-preserving decimation: of every ``stride`` consecutive samples keep the one of largest |v|
-    (so peaks, impacts and lip crossings survive); NaNs are dropped first; a series shorter than
-    two groups is kept whole. :class:`SeriesSink` gives the same samples window by window."""
-    ok = np.isfinite(v)
-    if not ok.all():
-        t, v = t[ok], v[ok]
-    if stride <= 1 or v.size < 2 * stride:
-        return t, v
-    idx = _peaks(v, stride)
-    m = idx.size * stride
-    if m < v.size:
-        idx = np.append(idx, m + int(np.argmax(np.abs(v[m:]))))
-    return t[idx], v[idx]
 
 
 def time_column(t: NDArray[np.float64]) -> rr.TimeColumn:
@@ -98,7 +77,7 @@ class SeriesSink:
         if self._seen[path] < 2 * s:  # a short series is kept whole (decimate): wait
             self._tail[path] = (t, v)
             return
-        idx = _peaks(v, s)
+        idx = peak_indices(v, s)
         self.rows[path] += _send(self.rec, path, t[idx], v[idx])
         m = idx.size * s
         if m < v.size:

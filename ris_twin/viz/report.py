@@ -7,7 +7,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ris_twin.viz._decimate import peak_indices
+
 if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
     from ris_twin.viz.analysis import Analysis
     from ris_twin.viz.quantities import History
 
@@ -17,8 +21,14 @@ _MAX_POINTS = 20000
 _STYLE = {"measured": ("tab:orange", "-"), "twin": ("tab:blue", "--"), "predicted": ("tab:green", "-.")}
 
 
-def _dec(h: History) -> slice:
-    return slice(None, None, max(1, h.t.size // _MAX_POINTS))
+def _dec(h: History, v: NDArray[np.float64] | None = None) -> NDArray[np.int64] | slice:
+    """Samples to plot: at most ~_MAX_POINTS, the largest |v| of each group (impact spikes and peaks
+    survive; plain striding would drop them); every sample of a short history."""
+    stride = max(1, h.t.size // _MAX_POINTS)
+    if stride == 1:
+        return slice(None)
+    vv = np.nan_to_num(np.asarray(h.u_long if v is None else v, dtype=np.float64))
+    return peak_indices(vv, stride)
 
 
 def _fig_response(a: Analysis, path: Path, gravity: float, title: str) -> None:
@@ -32,13 +42,12 @@ def _fig_response(a: Analysis, path: Path, gravity: float, title: str) -> None:
     fig, ax = plt.subplots(3, 2, figsize=(12, 10), constrained_layout=True)
     for name, h in a.histories.items():
         col, ls = _STYLE.get(name, ("k", "-"))
-        s = _dec(h)
         kw = {"color": col, "ls": ls, "lw": 0.9, "label": name}
-        ax[0, 0].plot(h.t[s], 100 * h.u_long[s], **kw)
-        ax[0, 1].plot(h.t[s], 100 * h.u_trans[s], **kw)
-        ax[1, 0].plot(h.t[s], h.a_long[s] / gravity, **kw)
-        ax[1, 1].plot(h.t[s], h.a_trans[s] / gravity, **kw)
-        ax[2, 0].plot(h.t[s], np.rad2deg(h.theta[s]), **kw)
+        for axis, v, scale in ((ax[0, 0], h.u_long, 100.0), (ax[0, 1], h.u_trans, 100.0), (ax[1, 0], h.a_long, 1 / gravity),
+                               (ax[1, 1], h.a_trans, 1 / gravity), (ax[2, 0], h.theta, 180.0 / np.pi)):
+            s = _dec(h, v)
+            axis.plot(h.t[s], scale * v[s], **kw)
+        s = _dec(h, h.a_long)
         ax[2, 1].plot(100 * h.u_long[s], h.a_long[s] / gravity, **(kw | {"lw": 0.5}))
     labels = [("(a) longitudinal displacement", "time [s]", "u_long [cm]"),
               ("(b) transverse displacement", "time [s]", "u_trans [cm]"),
@@ -105,7 +114,7 @@ def _markdown(s: dict[str, Any], figs: list[str]) -> str:
                      f"{_f(p['a_trans_g'])} | {_f(p['theta_rad'])} | {_f(p.get('cabinet_a_max_g'))} |")
     fi = s["first_impact_s"]
     lines += ["", "## Impacts and alarms", "",
-              "- first impact (twin: a ball past r_max): " + ", ".join(f"{k} {_f(v, fmt='.4f')} s" for k, v in fi.items()),
+              "- first impact (a ball past a bowl's lip, max(|r_i|, |q_i|) > r_max): " + ", ".join(f"{k} {_f(v, fmt='.4f')} s" for k, v in fi.items()),
               "- alarms raised: " + (", ".join(s["alarms_raised"]) or "none"), ""]
     raised = [a for a in s["alarms"] if a["level"] != "OK"]
     if raised:
