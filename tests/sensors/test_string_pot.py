@@ -2,17 +2,25 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
+from ris_twin.model import load_preset
+from ris_twin.motion import load_motion
+from ris_twin.sensors import string_pot as sp
 from ris_twin.sensors import (
     SensorError,
     StringPotLayout,
+    SensorNoise,
     pose_from_string_pots,
     pose_from_string_pots_approx,
     string_pot_lengths,
 )
+from ris_twin.twin import synthetic_test
 
 
 def _random_poses(layout: StringPotLayout, k: int, seed: int, *, theta_max: float = 0.35,
@@ -185,3 +193,127 @@ def test_exact_inverse_rejects() -> None:
         pose_from_string_pots(layout, good, zero, max_iter=0)
     with pytest.raises(SensorError, match=r"guess\[1\].shape\[0\] = 2: must equal lengths.shape\[0\] = 1"):
         pose_from_string_pots(layout, good, zero, guess=(zero, np.zeros(2)))
+
+
+# --- the compiled Newton kernel against the vectorised NumPy reference -------------------------------
+
+KERNEL_TOL = 1e-12  # m and rad
+
+
+def _approx_start(layout: StringPotLayout, lengths: np.ndarray, u_g: np.ndarray) -> np.ndarray:
+    e_l, e_t = layout.axes
+    u_long, v, th = pose_from_string_pots_approx(layout, lengths - layout.initial_lengths, u_g @ e_l)
+    return np.column_stack([u_long[:, None] * e_l + (v - u_g @ e_t)[:, None] * e_t, th])
+
+
+def _pose_ref(monkeypatch: pytest.MonkeyPatch, *args: object, **kw: object) -> tuple[np.ndarray, np.ndarray]:
+    """pose_from_string_pots with the NumPy reference Newton (the restart fallback included)."""
+    with monkeypatch.context() as m:
+        m.setattr(sp, "_newton", sp._newton_ref)
+        return pose_from_string_pots(*args, **kw)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module", params=[(0.0, False), (90.0, False), (90.0, True)],
+                ids=["0deg", "90deg", "90deg-noise"])
+def recorded(request: pytest.FixtureRequest) -> tuple[StringPotLayout, np.ndarray, np.ndarray]:
+    """Lengths and table displacement of a 20-s synthetic verteq2 test (90 deg rotates by ~0.25 rad)."""
+    deg, noisy = request.param
+    noise = SensorNoise(lvdt_std=2e-5, string_pot_std=5e-5, seed=4) if noisy else None
+    test = synthetic_test(load_preset("single"), load_motion("verteq2"), deg, rate_hz=1024, duration=20.0,
+                          noise=noise)
+    e_l, _ = test.layout.axes
+    return (test.layout, test.streams.string_pots + test.layout.initial_lengths,
+            test.streams.lvdt[:, None] * e_l[None, :])
+
+
+def test_kernel_equals_reference_on_synthetic_tests(recorded: tuple, monkeypatch: pytest.MonkeyPatch) -> None:
+    layout, lengths, u_g = recorded
+    x0 = _approx_start(layout, lengths, u_g)
+    x_k, c_k = sp._newton(layout, lengths, u_g, x0, 1e-10, 30)
+    x_r, c_r = sp._newton_ref(layout, lengths, u_g, x0, 1e-10, 30)
+    assert c_k.all() and c_r.all()
+    np.testing.assert_allclose(x_k, x_r, rtol=0, atol=KERNEL_TOL)
+    u_k, th_k = pose_from_string_pots(layout, lengths, u_g)
+    u_r, th_r = _pose_ref(monkeypatch, layout, lengths, u_g)
+    np.testing.assert_allclose(u_k, u_r, rtol=0, atol=KERNEL_TOL)
+    np.testing.assert_allclose(th_k, th_r, rtol=0, atol=KERNEL_TOL)
+    # started from the truth shifted by 2 mm / 5 mrad, as the live twin starts from its prediction
+    guess = (u_r + 2e-3, th_r - 5e-3)
+    u_k, th_k = pose_from_string_pots(layout, lengths, u_g, guess)
+    u_r, th_r = _pose_ref(monkeypatch, layout, lengths, u_g, guess)
+    np.testing.assert_allclose(u_k, u_r, rtol=0, atol=KERNEL_TOL)
+    np.testing.assert_allclose(th_k, th_r, rtol=0, atol=KERNEL_TOL)
+
+
+@pytest.mark.parametrize("max_iter", [1, 2, 3])
+def test_kernel_takes_the_reference_steps(recorded: tuple, max_iter: int) -> None:
+    """Not only the same root: the same iterates after 1, 2, 3 steps (start, clipping, polish rule)."""
+    layout, lengths, u_g = recorded
+    x0 = _approx_start(layout, lengths, u_g)
+    x_k, c_k = sp._newton(layout, lengths, u_g, x0, 1e-10, max_iter)
+    x_r, c_r = sp._newton_ref(layout, lengths, u_g, x0, 1e-10, max_iter)
+    np.testing.assert_allclose(x_k, x_r, rtol=0, atol=KERNEL_TOL)
+    np.testing.assert_array_equal(c_k, c_r)
+
+
+@pytest.mark.parametrize("uniaxial", [True, False])
+def test_kernel_equals_reference_on_large_random_poses(layout: StringPotLayout, uniaxial: bool) -> None:
+    """|theta| <= 0.35 rad, from the eqs 2.1-2.4 start and from zero (there the first theta step is
+    clipped to 0.2 rad on many samples)."""
+    u, theta, u_g = _random_poses(layout, 3000, seed=5, uniaxial=uniaxial)
+    lengths = string_pot_lengths(layout, u, theta, u_g)
+    for x0 in (_approx_start(layout, lengths, u_g), np.zeros((len(u), 3))):
+        start = x0.copy()
+        for max_iter in (1, 2, 3, 30):
+            x_k, c_k = sp._newton(layout, lengths, u_g, x0, 1e-10, max_iter)
+            x_r, c_r = sp._newton_ref(layout, lengths, u_g, x0, 1e-10, max_iter)
+            np.testing.assert_allclose(x_k, x_r, rtol=0, atol=KERNEL_TOL)
+            np.testing.assert_array_equal(c_k, c_r)
+            if max_iter == 1 and not x0.any():
+                assert np.sum(np.abs(x_k[:, 2]) == 0.2) > 100  # the clip was exercised
+        assert c_k.all()
+        np.testing.assert_array_equal(x0, start)  # the start is not overwritten
+
+
+def test_kernel_equals_reference_on_edge_cases() -> None:
+    layout = StringPotLayout.for_test("single", "side-to-side")
+    # no pose fits (all strings 0.1 m): neither converges, both stop at the same place
+    lengths = np.array([[0.1, 0.1, 0.1], [2.0, 1.0, 1.0]])
+    x0 = np.zeros((2, 3))
+    x_k, c_k = sp._newton(layout, lengths, np.zeros((2, 2)), x0, 1e-10, 30)
+    x_r, c_r = sp._newton_ref(layout, lengths, np.zeros((2, 2)), x0, 1e-10, 30)
+    np.testing.assert_array_equal(c_k, c_r)
+    assert not c_k[0]
+    np.testing.assert_allclose(x_k, x_r, rtol=0, atol=KERNEL_TOL)
+    # singular Jacobian at the start (an attachment on its anchor): no step, not converged
+    anchors = layout.anchor_array
+    rho = layout.attachment_array
+    u_g = (anchors[0] - rho[0])[None, :]
+    lengths = string_pot_lengths(layout, np.zeros((1, 2)), np.zeros(1), np.zeros((1, 2)))
+    with np.errstate(all="ignore"):
+        x_k, c_k = sp._newton(layout, lengths, u_g, np.zeros((1, 3)), 1e-10, 30)
+        x_r, c_r = sp._newton_ref(layout, lengths, u_g, np.zeros((1, 3)), 1e-10, 30)
+    np.testing.assert_array_equal(c_k, c_r)
+    np.testing.assert_array_equal(x_k, x_r)
+    # zero samples
+    x_k, c_k = sp._newton(layout, np.zeros((0, 3)), np.zeros((0, 2)), np.zeros((0, 3)), 1e-10, 30)
+    assert x_k.shape == (0, 3) and c_k.shape == (0,)
+
+
+def test_kernel_runs_without_numba() -> None:
+    """NUMBA_DISABLE_JIT=1 runs the same kernel as plain Python, with the same poses."""
+    code = (
+        "import numpy as np; from ris_twin.sensors import StringPotLayout, pose_from_string_pots, string_pot_lengths;"
+        "lay = StringPotLayout.for_test('single', 'side-to-side'); rng = np.random.default_rng(1);"
+        "u = rng.uniform(-0.2, 0.2, (200, 2)); th = rng.uniform(-0.3, 0.3, 200); ug = rng.uniform(-0.1, 0.1, (200, 2));"
+        "uh, thh = pose_from_string_pots(lay, string_pot_lengths(lay, u, th, ug), ug);"
+        "print(repr(float(np.abs(uh - u).max())), repr(float(np.abs(thh - th).max())), repr(float(uh.sum() + thh.sum())))"
+    )
+    env = dict(os.environ)
+    env.pop("NUMBA_DISABLE_JIT", None)
+    out_jit = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    env["NUMBA_DISABLE_JIT"] = "1"
+    out_py = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    jit, py = [float(v) for v in out_jit.stdout.split()], [float(v) for v in out_py.stdout.split()]
+    assert max(jit[:2]) < 1e-9 and max(py[:2]) < 1e-9
+    assert py[2] == pytest.approx(jit[2], abs=1e-12)
