@@ -179,8 +179,8 @@ def pose_from_string_pots(
 
     Solves |u_g + u + R(theta) rho_i - A_i| = l_i, i = 1..3, for every sample by Newton's method with the
     analytic Jacobian, one sample at a time in a compiled kernel (numba; plain Python without it),
-    started from ``guess`` or else the eqs 2.1-2.4 approximation. A sample that does not converge is restarted from the solution of the previous
-    sample (the trajectory is continuous), one at a time.
+    started from ``guess`` or else the eqs 2.1-2.4 approximation. A sample that does not converge is
+    restarted from the solution of the previous sample (the trajectory is continuous), one at a time.
 
     Args:
         layout: string-pot geometry.

@@ -307,7 +307,8 @@ def test_kernel_runs_without_numba() -> None:
         "lay = StringPotLayout.for_test('single', 'side-to-side'); rng = np.random.default_rng(1);"
         "u = rng.uniform(-0.2, 0.2, (200, 2)); th = rng.uniform(-0.3, 0.3, 200); ug = rng.uniform(-0.1, 0.1, (200, 2));"
         "uh, thh = pose_from_string_pots(lay, string_pot_lengths(lay, u, th, ug), ug);"
-        "print(repr(float(np.abs(uh - u).max())), repr(float(np.abs(thh - th).max())), repr(float(uh.sum() + thh.sum())))"
+        "print(repr(float(np.abs(uh - u).max())), repr(float(np.abs(thh - th).max())),"
+        "      repr(float(uh.sum() + thh.sum())))"
     )
     env = dict(os.environ)
     env.pop("NUMBA_DISABLE_JIT", None)
