@@ -1,6 +1,7 @@
 """Compiled kernels: the one right-hand side (eqs 4.2, 4.11) and the fixed-step RK4 block stepper.
 
-This is the only module that uses numba (an optional import: without it, or with
+This is the model's only module that uses numba (the other is ``ris_twin.sensors._kernels``, the
+string-pot pose solve, written the same way: an optional import; without it, or with
 ``NUMBA_DISABLE_JIT=1``, the same functions run as plain Python). Each kernel has a pure-NumPy twin
 ``*_ref`` written independently in vector form; the tests hold them to 1e-12.
 
