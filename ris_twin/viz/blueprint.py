@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
-from rerun.encodings import AbsoluteTimeRange
+from rerun.blueprint.components import AbsoluteTimeRange
 
 __all__ = ["default_blueprint"]
 
