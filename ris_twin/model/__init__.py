@@ -1,6 +1,6 @@
 """RIS physics (thesis Ch. 4-5): parameters, bowl, geometry, equations of motion, integrators, metrics.
 
-Imports nothing else of ris_twin (the bottom of the dependency graph).
+Imports nothing else of ris_twin but the root `errors` and `_jit` (the bottom of the dependency graph).
 """
 from ris_twin.model.batch import BatchCase, run_batch
 from ris_twin.model.dynamics import (BOWLS, LipOffsets, ModelArrays, bearing_kinematics, energy, lip_offsets,

@@ -23,18 +23,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-try:  # numba is optional: the kernels stay correct (but slow) without it.
-    from numba import njit as _numba_njit
-
-    def njit(fn):  # type: ignore[no-untyped-def]
-        return _numba_njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    def njit(fn):  # type: ignore[no-untyped-def]
-        return fn
-
-    HAVE_NUMBA = False
+from ris_twin._jit import HAVE_NUMBA, njit
 
 __all__ = ["rhs_into", "rk4_block", "rhs_many", "rhs_ref", "rk4_block_ref", "HAVE_NUMBA", "SC_FIELDS"]
 

@@ -19,18 +19,7 @@ import math
 
 import numpy as np
 
-try:  # numba is optional: the kernel stays correct (but slow) without it.
-    from numba import njit as _numba_njit
-
-    def njit(fn):  # type: ignore[no-untyped-def]
-        return _numba_njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    def njit(fn):  # type: ignore[no-untyped-def]
-        return fn
-
-    HAVE_NUMBA = False
+from ris_twin._jit import HAVE_NUMBA, njit
 
 __all__ = ["HAVE_NUMBA", "newton_poses"]
 
