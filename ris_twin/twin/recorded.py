@@ -216,12 +216,6 @@ def _block_head(raw: bytes) -> tuple[int, int, float, float] | None:
         return None
 
 
-def _block_shape(raw: bytes) -> tuple[int, int] | None:
-    """(k, c) of a Float64MultiArray block from its CDR bytes (:func:`_block_head`); None if malformed."""
-    head = _block_head(raw)
-    return None if head is None else head[:2]
-
-
 def _header_stamp(raw: bytes) -> float:
     """The header stamp (s) of a message that starts with std_msgs/Header, from its CDR bytes."""
     if len(raw) < 12:  # noqa: PLR2004
@@ -248,6 +242,12 @@ class RunScan:
     last: dict[str, float]
     info_text: str | None
     warnings: tuple[str, ...] = ()
+
+
+def _topic_types(reader: Any) -> dict[str, str]:
+    """Topic name -> ROS type of every channel the reader's last walk saw."""
+    return {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
+            for sc in reader.scans.values() for ch in sc.channels.values()}
 
 
 def _scan_walk(reader: Any, names: dict[str, str], ts: Any) -> RunScan:
@@ -282,8 +282,7 @@ def _scan_walk(reader: Any, names: dict[str, str], ts: Any) -> RunScan:
                 last[key] = max(last.get(key, t1), t1)
     except BagError as exc:
         warn.append(f"bag read stopped early: {exc}")
-    topics = {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
-              for sc in reader.scans.values() for ch in sc.channels.values()}
+    topics = _topic_types(reader)
     return RunScan(topics, {k: (v[0], v[1]) for k, v in rows.items()}, first, last, info, tuple(warn))
 
 
@@ -420,8 +419,7 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
             poses.setdefault(key, []).append(payload)
         else:
             info_text = payload
-    topics = {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
-              for sc in reader.scans.values() for ch in sc.channels.values()}  # no third walk
+    topics = _topic_types(reader)  # from the walk's scan: no third walk
     for k, buf in buffers.items():  # the preallocated rows first, then anything unforeseen
         if filled[k] or k in parts:
             parts[k] = [buf[:filled[k]], *parts.get(k, [])]

@@ -195,6 +195,13 @@ class LoopSink:
                             recording=self.rec)
             self.rows += int(frames.size)
 
+    def _collected(self) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """The path so far (m, 2) and its every-ball-inside mask (m,), joined once."""
+        if len(self._parts) != 1:
+            self._parts = [np.concatenate(self._parts) if self._parts else np.zeros((0, 2))]
+            self._inside = [np.concatenate(self._inside) if self._inside else np.zeros(0, dtype=bool)]
+        return self._parts[0], self._inside[0]
+
     def bounds(self) -> tuple[float, float, float, float] | None:
         """Ranges of the loop in the logged units, (x_min, x_max, y_min, y_max); None when too short.
 
@@ -206,8 +213,7 @@ class LoopSink:
         99th percentile of |a_long| is 6.4 g (0.11 g for the 95th inside), which would flatten the
         loop to a vertical line.
         """
-        path = np.concatenate(self._parts) if self._parts else np.zeros((0, 2))
-        inside = np.concatenate(self._inside) if self._inside else np.zeros(0, dtype=bool)
+        path, inside = self._collected()
         if path.shape[0] < 2:  # noqa: PLR2004
             return None
         ys = path[inside, 1] if inside.sum() >= 2 else path[:, 1]  # noqa: PLR2004
@@ -217,17 +223,16 @@ class LoopSink:
 
     def close(self) -> dict[str, int]:
         """Log the whole loop and its axes (static); rows of ``loop/now``."""
-        b = self.bounds()
-        path = np.concatenate(self._parts) if self._parts else np.zeros((0, 2))
-        if b is None:
+        bounds = self.bounds()
+        if bounds is None:
             return {}
-        inside = np.concatenate(self._inside) if self._inside else np.ones(path.shape[0], dtype=bool)
+        path, inside = self._collected()
         cut = np.flatnonzero(np.diff(inside.astype(np.int8))) + 1  # runs of "every ball inside" / "a ball past"
         lo, hi = np.concatenate([[0], cut]), np.concatenate([cut, [path.shape[0]]])
-        strips = [path[a:min(b + 1, path.shape[0])] for a, b in zip(lo, hi)]  # each run ends on the next's first point
-        colors = [(70, 130, 220) if inside[a] else (230, 60, 60) for a in lo]
+        strips = [path[i:min(j + 1, path.shape[0])] for i, j in zip(lo, hi)]  # each run ends on the next's first point
+        colors = [(70, 130, 220) if inside[i] else (230, 60, 60) for i in lo]
         rr.log("loop/path", rr.LineStrips2D(strips, colors=colors, radii=[-1.0]), static=True, recording=self.rec)
-        xr, yr = b[1], b[3]
+        xr, yr = bounds[1], bounds[3]
         rr.log("loop/axes", rr.LineStrips2D([[[-xr, 0.0], [xr, 0.0]], [[0.0, yr], [0.0, -yr]]], colors=[(140, 140, 140)],
                                             radii=[-0.75], labels=["u_long [mm]", "a_long [% g]"], show_labels=True),
                static=True, recording=self.rec)

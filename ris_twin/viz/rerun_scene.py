@@ -254,7 +254,8 @@ def bag_to_rrd(bag_path: str | Path, rrd_path: str | Path | None = None, *, spaw
         src = twin if twin is not None else meas
         if src is not None and src.t.size:
             un = np.hypot(src.u[:, 0], src.u[:, 1])
-            if np.isfinite(un).any() and (j := int(np.nanargmax(un))) is not None and un[j] > peak[0]:
+            j = int(np.nanargmax(un)) if np.isfinite(un).any() else -1
+            if j >= 0 and un[j] > peak[0]:
                 peak = (float(un[j]), float(src.t[j]))
                 peak_pose = np.array([src.u[j, 0], src.u[j, 1], src.theta[j]])
             loop.add(src, fidx if src is twin else np.arange(src.t.size), src.t[fidx] if src is twin else src.t)
