@@ -25,6 +25,8 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
+    from ris_twin.model import PlatformParams
+    from ris_twin.sensors import StringPotLayout
     from ris_twin.twin.alarms import AlarmEvent
     from ris_twin.twin.blocks import InputBlock
     from ris_twin.twin.config import TwinConfig
@@ -40,6 +42,17 @@ def _axes(deg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     phi = math.radians(deg)
     e_l = np.array([math.sin(phi), math.cos(phi)])
     return e_l, np.array([-e_l[1], e_l[0]])
+
+
+def _warm_kernels(params: PlatformParams, dt: float, layout: StringPotLayout | None) -> None:
+    """Run every compiled path of ``process()`` once on two zero samples (stepper, string-pot pose)
+    and the NumPy ones after it, so the first real block pays no numba compilation or cache load."""
+    ag = np.zeros((2, 2))
+    states, derivs = RealTimeStepper(params, dt).advance(ag)
+    cabinet_accelerations(params, states, derivs[:, 3:6], ag)
+    lip_offsets(states, bearing_positions(params))
+    if layout is not None:
+        pose_from_string_pots(layout, np.tile(layout.initial_lengths, (2, 1)), ag, (states[:, 0:2], states[:, 2]))
 
 
 class TwinEngine:
@@ -64,7 +77,7 @@ class TwinEngine:
         self._accel = AccelerationAlarm(p.gravity, a)
         self._measured = MeasuredImpactAlarm(p.gravity, a)
         self._health = HealthMonitor(a)
-        RealTimeStepper(p, cfg.sample_dt).advance(np.zeros((1, 2)))  # compile the kernels before the first block
+        _warm_kernels(p, cfg.sample_dt, cfg.layout)  # compile (or load) every kernel before the first block
         self.reset()
 
     # ------------------------------------------------------------------ public state
