@@ -20,6 +20,7 @@ $(STAMP): requirements.txt setup.py
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r requirements.txt
 	$(PY) -m pip install -q --no-deps -e .
+	$(PY) -m ris_twin.warm
 	touch $(STAMP)
 
 test: $(STAMP)
