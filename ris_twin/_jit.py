@@ -71,8 +71,13 @@ def default_cache_dir(environ: Mapping[str, str] | None = None) -> str | None:
     xdg = env.get("XDG_CACHE_HOME", "")
     if xdg and Path(xdg).is_absolute():
         candidates.append(Path(xdg) / "ris_twin" / "numba")
-    home = env.get("HOME", "") or (str(Path.home()) if environ is None else "")
-    if home:
+    home = env.get("HOME", "")
+    if not home and environ is None:
+        try:  # no HOME: the password database
+            home = str(Path.home())
+        except (RuntimeError, KeyError):
+            home = ""
+    if home and Path(home).is_absolute():
         candidates.append(Path(home) / ".cache" / "ris_twin" / "numba")
     for path in candidates:
         if _writable(path):
