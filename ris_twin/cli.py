@@ -9,7 +9,9 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
+from ris_twin import limits
 from ris_twin.errors import RisTwinError
 
 __all__ = ["main", "add_model_arguments", "params_from_args", "motion_from_args"]
@@ -17,23 +19,31 @@ __all__ = ["main", "add_model_arguments", "params_from_args", "motion_from_args"
 _START = time.perf_counter()
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``ris-twin live: error: argument --scale: ...`` (exit 2, no usage block)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """The platform and motion options shared by simulate and live."""
     g = p.add_argument_group("platform (a preset, then overrides)")
     g.add_argument("--preset", default="single", help="msg_config/presets/NAME.yaml or a path (default single)")
-    g.add_argument("--cabinets", type=int, help="number of ganged cabinets N (1..16)")
+    g.add_argument("--cabinets", type=limits.CABINETS, help="number of ganged cabinets N (1..16)")
     g.add_argument("--ecc-x", type=float, help="mass eccentricity e_x along X_t [m]")
     g.add_argument("--ecc-y", type=float, help="mass eccentricity e_y along Y_t [m]")
-    g.add_argument("--mass", type=float, help="cabinet mass m [kg] (default 720)")
+    g.add_argument("--mass", type=limits.MASS, help="cabinet mass m [kg] in [1, 1e5] (default 720)")
     g.add_argument("--damping", choices=["calibrated", "theoretical", "none"],
                    help="ball damping: eq 5.5 (calibrated), eq 4.14 (theoretical), none")
     m = p.add_argument_group("ground motion")
     m.add_argument("--motion", default="verteq2",
                    help="pulse[:disp=0.15,vel=0.75] | verteq2 | file:PATH.AT2|.csv (default verteq2)")
-    m.add_argument("--scale", type=float, default=100.0, help="scaling [%%] (default 100)")
+    m.add_argument("--scale", type=limits.SCALE, default=100.0, help="scaling [%%] in (0, 1000] (default 100)")
     m.add_argument("--direction", default="side-to-side",
                    help="front-to-back (0 deg, along Y_t) | side-to-side (90 deg, along X_t) | DEG")
-    m.add_argument("--duration", type=float, help="simulated time [s] (default: the record's length)")
+    m.add_argument("--duration", type=limits.DURATION,
+                   help="simulated time [s] in (0, 1e5] (default: the record's length)")
 
 
 def params_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
@@ -109,7 +119,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     VERTEQ-II-like record at 100 %, real time at 4096 Hz: table_source -> twin -> recorder, then the
     Rerun recording and the analysis report of the log."""
     from ris_twin.model import load_preset
-    from ris_twin.motion import verteq2
     from ris_twin.nodes.live import run_live
 
     out = Path(args.out)
@@ -120,8 +129,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"at 4096 Hz with lab sensor noise\n", flush=True)
     live = argparse.Namespace(replay=None, rate=args.rate, block_ms=15.625, out=str(out), sample_rate=4096.0,
                               noise="lab", name="demo_verteq2_100pct_side-to-side", single_process=False,
-                              quiet=False)
-    code = run_live(live, params=params, motion=verteq2(), direction_deg=90.0, scale_percent=100.0, duration=None)
+                              quiet=False, motion="verteq2", direction="side-to-side")
+    code = run_live(live, params=params, motion="verteq2", direction_deg=90.0, scale_percent=100.0, duration=None)
     bag = out / f"{live.name}.mcap"
     if code != 0 or not bag.is_file():
         print(f"demo: the live run failed (exit {code})", file=sys.stderr)
@@ -180,13 +189,14 @@ def _lazy(name: str):  # type: ignore[no-untyped-def]
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ris-twin", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="ris-twin", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("simulate", help="run the RIS model on one ground motion")
     add_model_arguments(s)
     s.add_argument("--solver", choices=["realtime", "reference"], default="realtime")
-    s.add_argument("--dt", type=float, default=1e-3, help="output grid / real-time step [s] (default 0.001)")
+    s.add_argument("--dt", type=limits.DT, default=1e-3,
+                   help="output grid / real-time step [s] in (0, 0.05] (default 0.001)")
     s.add_argument("--json", type=Path, help="write SUMMARY.json")
     s.add_argument("--csv", type=Path, help="write TRAJ.csv")
     s.add_argument("--plot", type=Path, help="write the four-panel figure (PNG)")
@@ -199,7 +209,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
         add_model_arguments(live)
         add_live_arguments(live)
-    live.set_defaults(func=cmd_live)
+    live.set_defaults(func=cmd_live, _error=live.error)
 
     for name, (text, _m, _a, _r) in _LAZY.items():
         p = sub.add_parser(name, help=text)
@@ -219,7 +229,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="the bundled default end to end (live, real time)")
     d.add_argument("--out", default="out", help="output folder (default out/)")
-    d.add_argument("--rate", type=float, default=1.0, help="1 = real time (default); 0 = as fast as possible")
+    d.add_argument("--rate", type=limits.DEMO_RATE, default=1.0,
+                   help="speed factor in [0, 1000]: 1 = real time (default); 0 = as fast as possible")
     d.set_defaults(func=cmd_demo)
     return parser
 
@@ -228,8 +239,9 @@ def cmd_live(args: argparse.Namespace) -> int:
     from ris_twin.nodes.live import run_live
 
     params = params_from_args(args)
-    motion, direction = motion_from_args(args)
-    return int(run_live(args, params=params, motion=motion, direction_deg=direction, scale_percent=args.scale,
+    _motion, direction = motion_from_args(args)  # a bad record fails here, before any node starts
+    # the spec as the user gave it (not the loaded record): test_info names it (see _node_params)
+    return int(run_live(args, params=params, motion=args.motion, direction_deg=direction, scale_percent=args.scale,
                         duration=args.duration))
 
 
@@ -238,11 +250,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command)
     args = parser.parse_args(argv)
+    if args.command == "live":
+        why = limits.check_block(args.block_ms, args.sample_rate)
+        if why:
+            args._error(f"argument --block-ms: {why}")
     try:
         return int(args.func(args))
-    except RisTwinError as exc:
-        print(f"ris-twin {args.command}: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:  # `ris-twin bag info x.mcap | head`
@@ -250,6 +263,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except (RisTwinError, OSError) as exc:  # bad input or a file that cannot be read/written: one line
+        print(f"ris-twin {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+
+
+def _one_line(exc: BaseException) -> str:
+    """The error as one line (an OSError names its file)."""
+    if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ris_twin import limits
 from ris_twin.errors import RisTwinError
 from ris_twin.study.calibration import CalibrationResult, FreeResponseRecord, calibrate
 from ris_twin.study.errors import CalibrationError
@@ -56,6 +57,8 @@ def read_record_csv(path: str | Path) -> FreeResponseRecord:
                 raise CalibrationError(f"line {n}, column {c!r}", rec[idx[c]] if idx[c] < len(rec) else None,
                                        "must be a finite number", str(p))
             data[c].append(v)
+    if not data["t"]:
+        raise CalibrationError("record", str(p), "has a header but no data rows")
     arr = {c: np.asarray(v) for c, v in data.items()}
     return FreeResponseRecord(arr["t"] - arr["t"][0], arr["d"], arr["u"], arr.get("ag"), str(p))
 
@@ -146,7 +149,8 @@ def add_calibrate_arguments(parser: argparse.ArgumentParser) -> argparse.Argumen
     a("--direction", default=None,
       help="pulse direction: front-to-back, side-to-side or degrees (default: the bag's, else front-to-back)")
     a("--x0", default=None, help="start values s,R,c (default: from the preset)")
-    a("--cutoff-hz", type=float, default=20.0, help="low-pass before differentiating d (default 20 Hz)")
+    a("--cutoff-hz", type=limits.CUTOFF_HZ, default=20.0,
+      help="low-pass before differentiating d, in (0, 10000] Hz (default 20 Hz)")
     a("--name", default="calibrated", help="preset name written into the YAML")
     a("--out", required=True, help="preset YAML to write")
     return parser

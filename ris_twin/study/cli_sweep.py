@@ -5,6 +5,7 @@ import argparse
 import logging
 import sys
 
+from ris_twin import limits
 from ris_twin.errors import RisTwinError
 from ris_twin.study.grid import (DEFAULT_CABINETS, DEFAULT_DIRECTIONS, DEFAULT_ECC, DEFAULT_SCALES, SWEEP_DT,
                                  parse_cabinets, parse_ecc, parse_scales)
@@ -21,15 +22,36 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     """Add the ``sweep`` options to ``parser`` (defaults: the thesis' 640-trial study)."""
     a = parser.add_argument
     a("--motion", default="verteq2", help="verteq2 | file:PATH | dir:FOLDER (default verteq2)")
-    a("--scales", default=DEFAULT_SCALES, help="START:STOP:STEP or a,b,c in %% (default 5:100:5)")
+    a("--scales", type=_scales, default=DEFAULT_SCALES,
+      help="START:STOP:STEP or a,b,c in %%, each in (0, 1000] as simulate's --scale (default 5:100:5)")
     a("--cabinets", default=DEFAULT_CABINETS, help="numbers of cabinets (default 1,2,4,8)")
     a("--ecc", default=DEFAULT_ECC, help="eccentricities e_y in m (default 0,0.12,0.24,0.36)")
     a("--directions", default=DEFAULT_DIRECTIONS, help="front-to-back,side-to-side or degrees")
     a("--scheduler", default="local", help="local | dask-local:N | tcp://HOST:PORT (default local)")
     a("--workers", type=int, default=None, help="threads for --scheduler local (default: all cores)")
-    a("--dt", type=float, default=SWEEP_DT, help="integration step in s (default 0.002, see docs/study.md)")
+    a("--dt", type=limits.SWEEP_DT, default=SWEEP_DT,
+      help="integration step in s, in (0, 0.05] (default 0.002, see docs/study.md)")
     a("--out", required=True, help="results folder")
     return parser
+
+
+def _scales(text: str) -> str:
+    """argparse ``type=`` of ``--scales``: every scale inside simulate's ``--scale`` range.
+
+    The text is returned unchanged (``run_sweep_cli`` parses it); a syntax error is left to
+    ``run_sweep_cli`` too, which reports it as ``--scales = '...': rule`` (exit 2).
+
+    Raises:
+        argparse.ArgumentTypeError: a scale outside (0, 1000] %.
+    """
+    try:
+        values = parse_scales(text)
+    except RisTwinError:
+        return text
+    bad = [v for v in values if not limits.SCALE.contains(v)]
+    if bad:
+        raise argparse.ArgumentTypeError(f"--scales {text}: scale {bad[0]:g} % {limits.SCALE.rule}, as --scale")
+    return text
 
 
 def run_sweep_cli(args: argparse.Namespace) -> int:

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+from ris_twin import limits
 from ris_twin.errors import RisTwinError
 from ris_twin.viz.errors import MissingTopicsError
 
@@ -21,9 +22,11 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="bag: a .mcap file or a rosbag2 directory")
     parser.add_argument("-o", "--output", help="the .rrd to write (default: BAG with suffix .rrd)")
     parser.add_argument("--spawn", action="store_true", help="also open it in the Rerun viewer")
-    parser.add_argument("--scene-rate", type=float, default=30.0, help="3D frames per second of test time (default 30)")
-    parser.add_argument("--series-rate", type=float, default=1024.0,
-                        help="peak-preserving decimation of the time series to about this rate [Hz]; 0 = every sample (default 1024)")
+    parser.add_argument("--scene-rate", type=limits.SCENE_RATE, default=30.0,
+                        help="3D frames per second of test time, in (0, 1000] (default 30)")
+    parser.add_argument("--series-rate", type=limits.SERIES_RATE, default=1024.0,
+                        help="peak-preserving decimation of the time series to about this rate [Hz], in "
+                             "[0, 100000]; 0 = every sample (default 1024)")
     parser.add_argument("--window", type=float, default=20.0,
                         help="seconds of test time read and logged at once: memory is one window, not the log (default 20)")
 
