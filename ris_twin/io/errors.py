@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 
 from ris_twin.errors import RisTwinError
 
-__all__ = ["BagError", "BlockError", "ContractError", "IoError", "MissingTopicsError"]
+__all__ = ["BagError", "BlockError", "ContractError", "IoError", "MissingTopicsError", "NotMcapError"]
 
 
 class IoError(RisTwinError):
@@ -44,3 +44,19 @@ class MissingTopicsError(BagError):
                          source)
         self.missing = tuple(missing)
         self.present = dict(present)
+
+
+class NotMcapError(BagError):
+    """A file that is not MCAP at all (empty, or no MCAP magic at its start): nothing to read or recover.
+
+    Args:
+        path: the file.
+        size: its size in bytes.
+        recovering: raised by ``bag recover`` (the message says nothing is recoverable).
+    """
+
+    def __init__(self, path: str, size: int, *, recovering: bool = False) -> None:
+        what = "empty, 0 bytes" if size == 0 else f"{size} bytes without the MCAP magic at the start"
+        rule = f"nothing recoverable: not an MCAP file ({what})" if recovering else f"is not an MCAP file ({what})"
+        super().__init__("file", path, rule)
+        self.size = size

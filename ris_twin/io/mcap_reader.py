@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 import yaml
 
-from ris_twin.io._scan import Scan, scan
+from ris_twin.io._scan import MAGIC, Scan, scan
 from ris_twin.io._typestore import typestore
 from ris_twin.io.blocks import decode_block
-from ris_twin.io.errors import BagError, BlockError
+from ris_twin.io.errors import BagError, BlockError, NotMcapError
 
 if TYPE_CHECKING:
     from collections.abc import Iterable, Iterator
@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
-__all__ = ["BagReader", "BagTopic", "bag_files", "open_bag"]
+__all__ = ["BagReader", "BagTopic", "bag_files", "check_mcap", "open_bag"]
 
 log = logging.getLogger(__name__)
 _INDEX_RE = re.compile(r"_(\d+)\.mcap$")
@@ -65,12 +65,27 @@ def bag_files(path: str | Path) -> list[Path]:
     return found
 
 
+def check_mcap(path: Path) -> None:
+    """Raise unless ``path`` starts with the MCAP magic (a file cut short after it is still MCAP).
+
+    Raises:
+        NotMcapError: an empty file, or one without the magic (names the file and its size).
+    """
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        head = fh.read(len(MAGIC))
+    if head != MAGIC:
+        raise NotMcapError(str(path), size)
+
+
 class BagReader:
     """An open bag; see :func:`open_bag`."""
 
     def __init__(self, path: str | Path, *, strict: bool = True) -> None:
         self.path = Path(path)
         self.files = bag_files(self.path)
+        for f in self.files:
+            check_mcap(f)
         self.strict = strict
         self.scans: dict[Path, Scan] = {}
         self._topics: dict[str, BagTopic] | None = None
@@ -104,8 +119,12 @@ class BagReader:
                         continue
                 n += 1
                 yield ch.topic, typ, m.log_time, m.publish_time, data
+            # `bag recover` helps only an MCAP cut short (magic there, footer missing); a damaged record
+            # inside a complete file was skipped and the rest read
+            advice = "; messages before it were read (`ris-twin bag recover` keeps them in a valid file)" \
+                if not result.complete else "; the other records were read"
             for p in result.problems:
-                problems.append(BagError("offset", p.offset, f"{p.what}; messages before it were read (try `ris-twin bag recover`)", str(f)))
+                problems.append(BagError("offset", p.offset, f"{p.what}{advice}", str(f)))
         for err in problems:
             if strict:
                 raise err
@@ -186,5 +205,6 @@ def open_bag(path: str | Path, *, strict: bool = True) -> BagReader:
 
     Raises:
         BagError: no such path, or no .mcap files in the directory.
+        NotMcapError: a file that is not MCAP at all (empty, or no MCAP magic), whatever ``strict``.
     """
     return BagReader(path, strict=strict)

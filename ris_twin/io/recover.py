@@ -16,8 +16,8 @@ from mcap.writer import Writer as _McapWriter
 
 from ris_twin.io._rosbag2 import FileStats, TopicStats, bag_metadata, dump, qos_from_yaml
 from ris_twin.io._scan import Scan, scan
-from ris_twin.io.errors import BagError
-from ris_twin.io.mcap_reader import bag_files
+from ris_twin.io.errors import BagError, NotMcapError
+from ris_twin.io.mcap_reader import bag_files, check_mcap
 from ris_twin.io.mcap_writer import LIBRARY
 
 __all__ = ["RecoverReport", "recover_bag"]
@@ -106,10 +106,16 @@ def recover_bag(src: str | Path, dst: str | Path | None = None, *, compression: 
         The report (messages recovered, per topic, time span kept, bytes and span lost).
 
     Raises:
-        BagError: no such source, destination exists, or nothing at all is readable (not MCAP).
+        BagError: no such source, destination exists, or nothing at all is readable.
+        NotMcapError: a source file that is not MCAP (empty, or no MCAP magic); nothing is written.
     """
     s = Path(src)
     files = bag_files(s)
+    for f in files:  # before anything is written: a file that is not MCAP has nothing to recover
+        try:
+            check_mcap(f)
+        except NotMcapError as exc:
+            raise NotMcapError(str(f), exc.size, recovering=True) from None
     d = Path(dst) if dst is not None else _default_dst(s)
     if d.exists():
         raise BagError("dst", str(d), "already exists; choose another destination", str(s))
