@@ -17,6 +17,7 @@ from ris_twin.motion import load_motion
 from ris_twin.nodes._align import COLUMNS
 from ris_twin.twin.test_info import info_json, with_status
 from ris_twin.nodes._params import NodeConfigError
+from ris_twin.nodes._record import record_info
 from ris_twin.sensors import SensorNoise
 from ris_twin.twin import default_layout, synthetic_test
 
@@ -89,7 +90,7 @@ def sim_feed(cfg: SourceConfig) -> Feed:
     duration = float(test.t[-1] - test.t[0]) + 1.0 / cfg.sample_rate_hz
     info = info_json(params, direction_deg=deg, sample_rate_hz=cfg.sample_rate_hz, motion=motion.name or cfg.motion,
                      scale_percent=cfg.scale_percent, status="running", source="simulate",
-                     extra={"motion_spec": cfg.motion, "block_size": n})
+                     extra={**record_info(cfg.motion, cfg.direction, motion.source), "block_size": n})
     return Feed(keys, info, steps, duration, n / cfg.sample_rate_hz)
 
 

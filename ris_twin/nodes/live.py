@@ -21,10 +21,12 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
+from ris_twin import limits
 from ris_twin.model import response
 from ris_twin.motion.synthetic import write_csv
 from ris_twin.twin.test_info import platform_dict
 from ris_twin.nodes._procs import Child, live_env, write_params
+from ris_twin.nodes._record import absolute_spec, direction_text, spec_base
 from ris_twin.nodes._runner import RunnerNode
 
 if TYPE_CHECKING:
@@ -46,7 +48,7 @@ def _rate(text: str) -> float:
     except ValueError:
         v = math.nan
     if not (math.isfinite(v) and 0 < v <= 1000):  # noqa: PLR2004
-        raise argparse.ArgumentTypeError(f"--rate {text!r}: must be a factor in (0, 1000] or 'max'")
+        raise argparse.ArgumentTypeError(f"--rate {text}: must be a speed factor in (0, 1000] or max (or 0)")
     return v
 
 
@@ -56,11 +58,12 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--replay", metavar="BAG.mcap", help="replay the inputs of a bag instead of simulating")
     g.add_argument("--rate", type=_rate, default=1.0, metavar="FACTOR|max",
                    help="speed: 1 = real time (default), 2 = twice as fast, max = as fast as the twin keeps up")
-    g.add_argument("--block-ms", type=float, default=15.625, metavar="MS",
-                   help="samples per published block as a duration (default 15.625 ms = 64 samples at 4096 Hz)")
+    g.add_argument("--block-ms", type=limits.BLOCK_MS, default=15.625, metavar="MS",
+                   help="samples per published block as a duration, at least one sample and at most 10 s "
+                        "(default 15.625 ms = 64 samples at 4096 Hz)")
     g.add_argument("--out", default="out", metavar="DIR", help="folder of the recorded bag (default out)")
-    g.add_argument("--sample-rate", type=float, default=4096.0, metavar="HZ",
-                   help="simulated DAQ rate = integration rate (default 4096 Hz, the thesis' DAQ)")
+    g.add_argument("--sample-rate", type=limits.SAMPLE_RATE, default=4096.0, metavar="HZ",
+                   help="simulated DAQ rate = integration rate, in [20, 100000] Hz (default 4096 Hz, the thesis' DAQ)")
     g.add_argument("--noise", choices=sorted(NOISE_LEVELS), default="none",
                    help="sensor noise of a simulated test: none, or lab (LVDT 0.05 mm, string pots 0.2 mm, "
                         "accelerometers 0.02 m/s^2 rms)")
@@ -77,7 +80,8 @@ NOISE_LEVELS = {
 
 
 def _run_name(motion: GroundMotion | str, scale: float, deg: float, replay: str | None) -> str:
-    base = Path(replay).stem if replay else (motion if isinstance(motion, str) else motion.name or "motion")
+    base = Path(replay).stem if replay else (spec_base(motion) if isinstance(motion, str) else
+                                             motion.name or "motion")
     raw = f"{base}_{scale:g}pct_{deg:g}deg_{time.strftime('%Y%m%d_%H%M%S')}"
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", raw)
 
@@ -88,12 +92,13 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
 
     preset = tmp / "platform.yaml"
     preset.write_text(yaml.safe_dump(platform_dict(params), sort_keys=False), encoding="utf-8")
-    common = {"preset": str(preset), "direction": repr(float(deg))}
+    common = {"preset": str(preset), "direction": direction_text(getattr(args, "direction", None), deg)}
     if isinstance(motion, str):
-        spec = motion
-    else:
-        write_csv(motion, tmp / "motion.csv")
-        spec = f"file:{tmp / 'motion.csv'}"
+        spec = absolute_spec(motion)
+    else:  # a record built in code has no spec: write it (named after the record) for the node to read
+        path = tmp / f"{re.sub(r'[^A-Za-z0-9_.-]+', '-', motion.name or 'motion')}.csv"
+        write_csv(motion, path)
+        spec = f"file:{path}"
     source = {**common, "rate": float(args.rate), "block_ms": float(args.block_ms), "motion": spec,
               "scale_percent": float(scale), "duration_s": float(duration or 0.0), "wait_for_subscribers": 2,
               "bag": str(args.replay or ""), "sample_rate_hz": float(args.sample_rate),
@@ -128,7 +133,19 @@ def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -
 
 def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: GroundMotion | str, direction_deg: float,
              scale_percent: float, duration: float | None) -> int:
-    """Run the twin live on ROS 2 and record it. Returns the exit code (0 = success)."""
+    """Run the twin live on ROS 2 and record it. Returns the exit code (0 = success).
+
+    Raises:
+        BagError: ``--replay`` names a bag that cannot be replayed (missing, not MCAP, cut short or
+            damaged, or without the table motion); raised before any node or recorder starts.
+    """
+    if args.replay:  # a replay that cannot start fails here, leaving no empty bag behind
+        from ris_twin.io import load_contract, open_bag
+
+        with open_bag(args.replay) as reader:
+            for _ in reader.read(raw=True):  # strict: a file cut short or damaged raises after the walk
+                pass
+            reader.require([load_contract().topic("table_motion").name])
     echo = (lambda _s: None) if args.quiet else _echo
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
