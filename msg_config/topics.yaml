@@ -116,3 +116,15 @@ topics:
     qos: {reliability: reliable, durability: transient_local, depth: 20}
     rate_hz: 50
     description: One DiagnosticStatus per alarm kind (impact_predicted, displacement_margin, acceleration, measured_impact, health).
+  twin_ready:
+    name: /ris/twin/ready
+    type: std_msgs/msg/String
+    qos: latched
+    rate_hz: 0
+    description: JSON readiness of the twin (run_id, instance, resume_t, node/host/pid); latched. The source and ris-twin live wait for it.
+  run_status:
+    name: /ris/run_status
+    type: std_msgs/msg/String
+    qos: latched
+    rate_hz: 0
+    description: JSON end-of-run marker (run_id, status completed|interrupted|failed, reason, t_last); latched, in every bag.

@@ -4,6 +4,8 @@ Raw subscriptions hand over the serialized CDR bytes, which go into the bag unch
 deserialisation), so the node keeps up with tens of thousands of messages per second.
 Parameters: ``output`` (bag directory, or a path ending in .mcap), ``topics`` (contract keys or
 names; empty = all), ``split_size_mb`` and ``split_duration_s`` (0 = no split), ``queue_depth``.
+When /ris/run_status is recorded and no final status came, the recorder writes one on close
+(``completed``, ``interrupted`` or ``failed`` with the reason; see ris_twin.twin.run_status).
 """
 from __future__ import annotations
 
@@ -18,6 +20,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ris_twin.io import BagWriter, TopicSpec, load_contract
+from ris_twin.nodes._watchdog import install_parent_watchdog
+from ris_twin.twin.run_status import RunTracker
+from ris_twin.twin.supervision import ParentGone, StopSignals, stop_reason
 
 __all__ = ["Recorder", "RecorderConfig", "main"]
 
@@ -56,7 +61,7 @@ def _qos(spec: TopicSpec, depth: int) -> QoSProfile:
 class Recorder(Node):
     """Subscribe (raw) to the chosen contract topics and write every message to one bag."""
 
-    def __init__(self) -> None:
+    def __init__(self, stop: StopSignals | None = None) -> None:
         super().__init__("ris_recorder")
         self.config = RecorderConfig(
             output=self.declare_parameter("output", f"ris_bag_{time.strftime('%Y%m%d_%H%M%S')}").value,
@@ -75,45 +80,68 @@ class Recorder(Node):
             split_duration_s=cfg.split_duration_s or None,
         )
         self._subs: dict[str, object] = {}
+        self.stop, self.tracker = stop or StopSignals(), RunTracker({s.name: s.key for s in contract})
+        status = contract.topic("run_status").name  # authored on close only when it is recorded
+        self._status_topic = status if any(s.name == status for s in self.specs) else None
         for spec in self.specs:
             self.writer.add_topic(spec.name, spec.type, spec.qos)
             cb = partial(self._on_message, spec.name)
             self._subs[spec.name] = self.create_subscription(_message_class(spec.type), spec.name, cb, _qos(spec, cfg.queue_depth), raw=True)
         self.create_timer(0.5, self.writer.flush)
+        self.watch = install_parent_watchdog(self)
         self.get_logger().info(f"recording {len(self.specs)} topics into {cfg.output}")
 
     def _on_message(self, topic: str, data: bytes) -> None:
         """Write the message, then drain the subscription's queue without the executor's
         per-message overhead (the executor alone manages ~1-2k callbacks/s)."""
-        write = self.writer.write_cdr
-        write(topic, data, time.time_ns())
-        sub = self._subs[topic]
-        for _ in range(10000):
-            with sub.handle:
-                got = sub.handle.take_message(sub.msg_type, True)
-            if got is None:
-                return
-            write(topic, got[0], time.time_ns())
+        write, sub = self.writer.write_cdr, self._subs[topic]
+        observe = self.tracker.observe if self.tracker.watches(topic) else None
+        self.stop.busy = True  # a SIGINT now is taken after the write, not in the middle of it
+        try:
+            for _ in range(10001):
+                write(topic, data, time.time_ns())
+                if observe is not None:
+                    observe(topic, data)
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    return
+                data = got[0]
+        finally:
+            self.stop.end_busy()
 
-    def close(self) -> None:
-        """Finish the bag and log what was recorded."""
+    def close(self, stopped_by: str | None = None, *, failed: bool = False) -> None:
+        """Write the run status if none was recorded, finish the bag and log what was recorded."""
+        final = self.tracker.final_status(stop_reason("recorder", self.stop.name, self.watch, stopped_by),
+                                          failed=failed)
+        if final is not None and self._status_topic is not None:
+            self.writer.write(self._status_topic, {"data": final.to_json()}, time.time_ns())
+            self.get_logger().info(f"run status {final.status}: {final.reason}")
         self.writer.close()
         counts = ", ".join(f"{k}: {v}" for k, v in self.writer.counts.items())
         self.get_logger().info(f"recorded {sum(self.writer.counts.values())} messages into {self.config.output} ({counts})")
 
 
 def main(args: list[str] | None = None) -> None:
-    """Run the recorder until SIGINT/SIGTERM; the bag is always closed."""
+    """Run the recorder until SIGINT/SIGTERM or its parent's death; the bag is always closed with
+    a run status."""
+    stop = StopSignals().install()  # before rclpy.init, whose handlers chain to it
     rclpy.init(args=args)
-    node = None
+    node, why, failed = None, None, False
     try:
-        node = Recorder()
+        node = Recorder(stop)
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ParentGone as exc:
+        why = f"recorder stopped: {exc.reason}"
+        raise
+    except Exception as exc:
+        why, failed = f"recorder failed: {type(exc).__name__}: {exc}", True
+        raise
     finally:
         if node is not None:
-            node.close()
+            node.close(why, failed=failed)
             node.destroy_node()
         rclpy.try_shutdown()
 
