@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 
 __all__ = ["PARENT_PID_ENV", "ParentGone", "ParentWatch", "StopSignals", "describe_exit", "parent_alive",
@@ -120,9 +121,9 @@ def describe_exit(returncode: int | None) -> str:
 
 
 class StopSignals:
-    """Remembers which signal stopped a process; SIGINT and SIGTERM raise KeyboardInterrupt, but
-    never inside a section marked ``busy`` (a write into a bag): there the raise is deferred
-    to :meth:`end_busy`.
+    """Remembers which signal stopped a process; the first SIGINT or SIGTERM raises KeyboardInterrupt,
+    but never inside a section marked ``busy`` (a write into a bag): there the raise is deferred
+    to :meth:`end_busy`. Later signals are ignored (the process is already stopping).
 
     Install before ``rclpy.init``: rclpy's own handlers then chain to these (installed after, they
     would replace rclpy's, and a spin without timers would never wake up).
@@ -140,7 +141,9 @@ class StopSignals:
         return self
 
     def _on_signal(self, signum: int, _frame: object) -> None:
-        self.name = self.name or signal.Signals(signum).name
+        if self.name is not None:  # already stopping: a second Ctrl-C, or the death signal again (the
+            return                 # dying parent's threads exit one by one) must not cut the bag's close
+        self.name = signal.Signals(signum).name
         if self.busy:
             self._pending = True
             return
@@ -154,7 +157,8 @@ class StopSignals:
             raise KeyboardInterrupt
 
 
-def stop_reason(who: str, signal_name: str | None, watch: ParentWatch, what: str | None = None) -> str:
+def stop_reason(who: str, signal_name: str | None, watch: ParentWatch, what: str | None = None, *,
+                grace_s: float = 0.5) -> str:
     """What ended a node, for a run status: ``recorder stopped by SIGTERM after its parent process
     (pid 123) died``, ``recorder stopped by SIGINT``, ``recorder closed``.
 
@@ -163,9 +167,15 @@ def stop_reason(who: str, signal_name: str | None, watch: ParentWatch, what: str
         signal_name: the signal that stopped it (:attr:`StopSignals.name`), or None.
         watch: its parent watch (a dead parent is named even when only the death signal came).
         what: an explicit reason that replaces the signal's (``recorder stopped: the parent ...``).
+        grace_s: after a SIGTERM, wait up to this long (s) for a dying parent to be gone.
     """
     text = what or (f"{who} stopped by {signal_name}" if signal_name else f"{who} closed")
     pid = watch.pid
-    if pid is not None and "parent" not in text and (watch.gone or not parent_alive(pid)):
-        text += f" after its parent process (pid {pid}) died"
-    return text
+    if pid is None or "parent" in text:
+        return text
+    dead = watch.gone or not parent_alive(pid)
+    end = time.monotonic() + (grace_s if signal_name == "SIGTERM" else 0.0)
+    while not dead and time.monotonic() < end:  # the death signal comes as the forking thread dies,
+        time.sleep(0.02)                        # while the parent's other threads may still be exiting
+        dead = not parent_alive(pid)
+    return text + f" after its parent process (pid {pid}) died" if dead else text
