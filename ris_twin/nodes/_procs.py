@@ -1,17 +1,25 @@
 """Child node processes of the live runner: start with a params file, stop with SIGINT -> SIGTERM -> SIGKILL."""
 from __future__ import annotations
 
+import ctypes
 import os
 import random
 import signal
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from ris_twin.twin.supervision import PARENT_PID_ENV, describe_exit
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
 __all__ = ["Child", "live_env"]
+
+_PR_SET_PDEATHSIG = 1
 
 
 def live_env() -> dict[str, str]:
@@ -29,15 +37,56 @@ def write_params(path: Path, node: str, params: dict[str, Any]) -> Path:
     return path
 
 
-class Child:
-    """One node process (``python -m ris_twin.nodes.<module>``), its output in ``log``."""
+def _death_signal_hook(parent: int) -> Callable[[], None] | None:
+    """A ``preexec_fn`` that asks Linux to SIGTERM the child when its parent dies (PR_SET_PDEATHSIG);
+    None elsewhere. prctl is looked up here, in the parent, so the forked child only calls it.
 
-    def __init__(self, module: str, params_file: Path, log: Path, env: dict[str, str]) -> None:
+    Death signals fire on the death of the parent *thread* that forked: start Children from a
+    thread that lives as long as the run (``ris-twin live`` starts them from its main thread).
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+    def hook() -> None:
+        prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+        if os.getppid() != parent:  # the parent died before prctl: nobody will send the signal
+            os._exit(1)
+
+    return hook
+
+
+class Child:
+    """One node process (``python -m ris_twin.nodes.<module>``), its output in ``log``.
+
+    The child ends with this process, SIGKILL included: Linux sends it SIGTERM when we die
+    (PR_SET_PDEATHSIG), and ``RIS_TWIN_PARENT_PID`` in its environment lets the node's watchdog
+    (``ris_twin.nodes._watchdog``) notice a dead parent on any platform. ``death_signal=False``
+    leaves only the watchdog (tests).
+    """
+
+    def __init__(self, module: str, params_file: Path, log: Path, env: dict[str, str], *,
+                 death_signal: bool = True) -> None:
         self.module, self.log = module, log
         self._out = log.open("wb")
         cmd = [sys.executable, "-m", f"ris_twin.nodes.{module}", "--ros-args", "--params-file", str(params_file)]
-        self.proc = subprocess.Popen(cmd, env=env, stdout=self._out, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
+        env = {**env, PARENT_PID_ENV: str(os.getpid())}
+        hook = _death_signal_hook(os.getpid()) if death_signal else None
+        self.proc = subprocess.Popen(cmd, env=env, stdout=self._out, stderr=subprocess.STDOUT,  # noqa: PLW1509
+                                     start_new_session=True, preexec_fn=hook)
+
+    @property
+    def name(self) -> str:
+        """The node's name in messages (the module: ``recorder``, ``twin``, ``table_source``)."""
+        return self.module
+
+    def describe(self) -> str:
+        """How the node ended: ``recorder killed by signal SIGKILL``, ``twin exited with code 1``,
+        ``table_source exited normally`` (or ``... is still running``)."""
+        return f"{self.name} {describe_exit(self.proc.poll())}"
 
     def poll(self) -> int | None:
         """Exit code, or None while running."""
