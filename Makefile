@@ -4,8 +4,10 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-# DDS never leaves this host; a fixed domain for make targets (tests pick their own).
+# DDS never leaves this host (UDP bound to 127.0.0.1 + shared memory, docs/nodes.md); a fixed domain
+# for make targets (tests pick their own).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export FASTRTPS_DEFAULT_PROFILES_FILE := $(CURDIR)/msg_config/dds/loopback.xml
 export ROS_DOMAIN_ID ?= 42
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND := Agg

@@ -1,14 +1,17 @@
-"""Shared test set-up: DDS stays on this host, a unique domain per test session, paths to shared data."""
+"""Shared test set-up: DDS stays on this host (loopback profile), a unique domain per test session, shared data."""
 import os
 from pathlib import Path
 
 import pytest
 
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("MPLBACKEND", "Agg")
+from ris_twin.io.dds import PROFILE_ENV
 
 REPO = Path(__file__).resolve().parent.parent
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ[PROFILE_ENV] = str(REPO / "msg_config" / "dds" / "loopback.xml")  # UDP on 127.0.0.1 + shared memory
+os.environ.setdefault("MPLBACKEND", "Agg")
 SHARED = REPO.parent / "shared"
 
 

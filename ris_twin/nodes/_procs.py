@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from ris_twin.io.dds import PROFILE_ENV, transport_env
 from ris_twin.twin.supervision import PARENT_PID_ENV, describe_exit
 
 if TYPE_CHECKING:
@@ -22,12 +23,20 @@ __all__ = ["Child", "live_env"]
 _PR_SET_PDEATHSIG = 1
 
 
-def live_env() -> dict[str, str]:
+def live_env(*, dds_mode: str = "loopback", dds_folder: Path | None = None) -> dict[str, str]:
     """The children's environment: ROS_DOMAIN_ID kept from ours (else a random one in 100-199),
-    discovery on this host only."""
+    discovery on this host only, and the DDS transport profile of ``dds_mode`` (see ris_twin.io.dds;
+    default loopback: UDP on 127.0.0.1 and shared memory; the XML is written to ``dds_folder``,
+    default ~/.cache/ris_twin/dds). ``any`` drops an inherited profile (Fast DDS defaults).
+
+    Raises:
+        DdsModeError: a bad ``dds_mode``.
+    """
     env = dict(os.environ)
     env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(100, 199)))
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop(PROFILE_ENV, None)
+    env.update(transport_env(dds_mode, dds_folder))
     return env
 
 
