@@ -26,3 +26,13 @@ class RisTwinError(Exception):
         self.source = source
         where = f" ({source})" if source else ""
         super().__init__(f"{field} = {value!r}{where}: {rule}")
+
+
+def one_line(exc: BaseException) -> str:
+    """An unexpected exception as one line for a user: type, message and where it was raised
+    (``file.py:123 in func``), never a traceback."""
+    import traceback
+
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" ({frames[-1].filename.rsplit('/', 1)[-1]}:{frames[-1].lineno} in {frames[-1].name})" if frames else ""
+    return f"{type(exc).__name__}: {exc}{where}"

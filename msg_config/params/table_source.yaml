@@ -20,6 +20,9 @@ table_source:
     wait_for_subscribers: 1    # wait for this many subscribers of the table motion before the first sample  [0, 100]
     wait_timeout_s: 30.0    # give up waiting for subscribers after this long (s); 0 = forever  [0, 1e+06]
     max_blocks_ahead: 16    # rate 0: at most this many blocks ahead of the twin's output  [1, 150]
+    run_id: ""    # the run's id, announced on /ris/test_info and carried by every block; empty = a new one
+    wait_for_twin: false    # wait for the twin's /ris/twin/ready of this run before the first sample (at most wait_timeout_s)
+    twin_timeout_s: 10.0    # rate 0: no twin output for this long (s, wall) = twin lost: go on unpaced, one log line; a restarted twin is picked up again  [0.1, 600]
     preset: "single"    # platform preset name (msg_config/presets) or path to a preset YAML
     cabinets: 0    # number of ganged cabinets N; 0 = the preset's  [0, 16]
     ecc_x: .nan    # mass eccentricity e_x (m); NaN = the preset's

@@ -5,6 +5,12 @@ size c, stride c)``, ``layout.data_offset = 0``, ``data`` = the row-major k x c 
 the strides std_msgs/MultiArrayLayout documents for a row-major 2-D array. ``k = 0`` is allowed (an
 empty block keeps its columns); ``c >= 1`` always.
 
+**Run identity.** A block of a live run carries the run's id in the first label:
+``"sample@<run_id>"`` (``run_id`` = the ``run_id`` of that run's ``/ris/test_info``, a UUID hex).
+The label is the one free-text field a ``Float64MultiArray`` has: no extra dim (tools that expect
+two dims keep working), no per-run topic names (the contract's names stay fixed). A plain
+``"sample"`` label is a block of no run (older bags, hand-made tools); :func:`block_run` returns ``""``.
+
 Works without rclpy: :func:`encode_block` returns plain Python fields (for the MCAP writer),
 :func:`fill_float64_multiarray` sets the fields of any message object it is given (an rclpy
 ``Float64MultiArray`` in the nodes), :func:`decode_block` reads rclpy messages, decoded MCAP
@@ -23,10 +29,35 @@ from numpy.typing import NDArray
 
 from ris_twin.io.errors import BlockError
 
-__all__ = ["SAMPLE_LABEL", "decode_block", "encode_block", "fill_float64_multiarray"]
+__all__ = ["SAMPLE_LABEL", "block_run", "decode_block", "encode_block", "fill_float64_multiarray", "sample_label"]
 
 SAMPLE_LABEL = "sample"
+RUN_SEP = "@"
+_RUN_RE = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
 _COLUMN_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def sample_label(run: str = "") -> str:
+    """The first dim's label of a block of run ``run`` (``"sample"`` for no run).
+
+    Raises:
+        BlockError: a run id that is not 1-64 characters of ``[A-Za-z0-9_.-]``.
+    """
+    if not run:
+        return SAMPLE_LABEL
+    if not _RUN_RE.match(run):
+        raise BlockError("run", run, "a run id is 1-64 characters of A-Z, a-z, 0-9, '_', '.', '-'", None)
+    return f"{SAMPLE_LABEL}{RUN_SEP}{run}"
+
+
+def block_run(msg: Any) -> str:
+    """The run id a block carries in ``layout.dim[0].label`` (``""``: none, or not a block)."""
+    try:
+        label = str(_get(_get(_get(msg, "layout"), "dim")[0], "label"))
+    except (AttributeError, KeyError, TypeError, IndexError):
+        return ""
+    head, sep, run = label.partition(RUN_SEP)
+    return run if sep and head == SAMPLE_LABEL else ""
 
 
 def _check(columns: Sequence[str], data: Any, source: str | None) -> tuple[tuple[str, ...], NDArray[np.float64]]:
@@ -44,13 +75,15 @@ def _check(columns: Sequence[str], data: Any, source: str | None) -> tuple[tuple
     return cols, np.ascontiguousarray(a)
 
 
-def encode_block(columns: Sequence[str], data: NDArray[np.float64], *, source: str | None = None) -> dict[str, Any]:
+def encode_block(columns: Sequence[str], data: NDArray[np.float64], *, source: str | None = None,
+                 run: str = "") -> dict[str, Any]:
     """Fields of a std_msgs/msg/Float64MultiArray holding a sample block.
 
     Args:
         columns: c column names (identifiers; the first is usually ``t``).
         data: shape (k, c), any float-convertible dtype; k may be 0.
         source: named in errors (a topic, a file).
+        run: the run id the block belongs to (``""``: none).
 
     Returns:
         ``{"layout": {"dim": [dim0, dim1], "data_offset": 0}, "data": ndarray (k*c,) float64}``,
@@ -64,7 +97,7 @@ def encode_block(columns: Sequence[str], data: NDArray[np.float64], *, source: s
     return {
         "layout": {
             "dim": [
-                {"label": SAMPLE_LABEL, "size": k, "stride": k * c},
+                {"label": sample_label(run), "size": k, "stride": k * c},
                 {"label": ",".join(cols), "size": c, "stride": c},
             ],
             "data_offset": 0,
@@ -73,7 +106,8 @@ def encode_block(columns: Sequence[str], data: NDArray[np.float64], *, source: s
     }
 
 
-def fill_float64_multiarray(msg: Any, columns: Sequence[str], data: NDArray[np.float64], *, source: str | None = None) -> Any:
+def fill_float64_multiarray(msg: Any, columns: Sequence[str], data: NDArray[np.float64], *, source: str | None = None,
+                            run: str = "") -> Any:
     """Fill a Float64MultiArray message object in place with a sample block, fast.
 
     The dimension objects are made from ``MultiArrayDimension`` of the message's own package
@@ -86,6 +120,7 @@ def fill_float64_multiarray(msg: Any, columns: Sequence[str], data: NDArray[np.f
         columns: c column names.
         data: shape (k, c).
         source: named in errors.
+        run: the run id the block belongs to (``""``: none).
 
     Returns:
         ``msg``.
@@ -100,7 +135,7 @@ def fill_float64_multiarray(msg: Any, columns: Sequence[str], data: NDArray[np.f
         pkg = type(msg).__module__.rsplit(".", 1)[0]
         dim_cls = importlib.import_module(pkg).MultiArrayDimension
         dims = [dim_cls(), dim_cls()]
-    dims[0].label, dims[0].size, dims[0].stride = SAMPLE_LABEL, k, k * c
+    dims[0].label, dims[0].size, dims[0].stride = sample_label(run), k, k * c
     dims[1].label, dims[1].size, dims[1].stride = ",".join(cols), c, c
     msg.layout.dim = dims
     msg.layout.data_offset = 0
@@ -127,7 +162,7 @@ def decode_block(msg: Any, *, source: str | None = None) -> tuple[tuple[str, ...
 
     Raises:
         BlockError: not a Float64MultiArray-like object, not two dims, dim[0] label not
-            ``sample``, column count or strides inconsistent, data length not offset + k*c.
+            ``sample`` or ``sample@<run>``, column count or strides inconsistent, data length not offset + k*c.
     """
     try:
         layout = _get(msg, "layout")
@@ -140,8 +175,9 @@ def decode_block(msg: Any, *, source: str | None = None) -> tuple[tuple[str, ...
     if len(d) != 2:
         raise BlockError("layout.dim", len(d), "a block has exactly 2 dims (sample, columns)", source)
     (lab0, k, s0), (lab1, c, s1) = d
-    if lab0 != SAMPLE_LABEL:
-        raise BlockError("layout.dim[0].label", lab0, f"must be {SAMPLE_LABEL!r}", source)
+    if lab0 != SAMPLE_LABEL and not lab0.startswith(SAMPLE_LABEL + RUN_SEP):
+        raise BlockError("layout.dim[0].label", lab0, f"must be {SAMPLE_LABEL!r} or '{SAMPLE_LABEL}{RUN_SEP}<run id>'",
+                         source)
     cols = tuple(lab1.split(",")) if lab1 else ()
     if c < 1 or len(cols) != c:
         raise BlockError("layout.dim[1]", (lab1, c), "size must equal the number of comma-separated column names (>= 1)", source)

@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+from ris_twin.errors import RisTwinError
 from ris_twin.model import PlatformParams, load_preset
 from ris_twin.motion import parse_direction
 from ris_twin.nodes._params import NodeConfigError, ParamSpec
@@ -54,6 +55,12 @@ SOURCE_PARAMS: tuple[ParamSpec, ...] = (
               0.0, 1e6, read_only=True),
     ParamSpec("max_blocks_ahead", 16, "rate 0: at most this many blocks ahead of the twin's output", 1, 150,
               read_only=True),
+    ParamSpec("run_id", "", "the run's id, announced on /ris/test_info and carried by every block; empty = a "
+              "new one", read_only=True),
+    ParamSpec("wait_for_twin", False, "wait for the twin's /ris/twin/ready of this run before the first sample "
+              "(at most wait_timeout_s)", read_only=True),
+    ParamSpec("twin_timeout_s", 10.0, "rate 0: no twin output for this long (s, wall) = twin lost: go on "
+              "unpaced, one log line; a restarted twin is picked up again", 0.1, 600.0, read_only=True),
     *_PLATFORM,
 )
 
@@ -70,6 +77,14 @@ TWIN_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("hysteresis", 0.05, "relative hysteresis for clearing an alarm", 0.0, 0.99),
     ParamSpec("clear_after_s", 0.5, "an alarm clears after staying below for this long (s)", 0.0, 3600.0),
     ParamSpec("measured_spike_g", 0.6, "measured platform acceleration spike = impact (g)", 0.01, 1000.0),
+    ParamSpec("run_id", "", "serve only this run (the run_id of /ris/test_info); empty = the run announced "
+              "there", read_only=True),
+    ParamSpec("checkpoint_dir", "", "folder of the state checkpoints a restarted twin resumes from; empty = "
+              "$XDG_STATE_HOME/ris_twin/checkpoints, 'off' = none", read_only=True),
+    ParamSpec("start_timeout_s", 5.0, "no sample this long after the run was announced raises 'no input since "
+              "start' (s, wall time)", 0.1, 3600.0),
+    ParamSpec("info_wait_s", 2.0, "blocks of a run wait this long for its /ris/test_info (s, wall time)", 0.0, 60.0,
+              read_only=True),
 )
 
 
@@ -145,8 +160,18 @@ class SourceConfig(_Common):
     wait_for_subscribers: int
     wait_timeout_s: float
     max_blocks_ahead: int
+    run_id: str
+    wait_for_twin: bool
+    twin_timeout_s: float
 
     def __post_init__(self) -> None:
+        if self.run_id:
+            from ris_twin.io import sample_label
+
+            try:
+                sample_label(self.run_id)
+            except RisTwinError as exc:
+                raise NodeConfigError("run_id", self.run_id, exc.rule) from None
         if not self.bag:
             self._check_common()
         if not self.bag and not self.motion.strip():
@@ -171,10 +196,32 @@ class TwinNodeConfig(_Common):
     hysteresis: float
     clear_after_s: float
     measured_spike_g: float
+    run_id: str
+    checkpoint_dir: str
+    start_timeout_s: float
+    info_wait_s: float
 
     def __post_init__(self) -> None:
         self._check_common()
         self.alarm_config()
+        if self.run_id:
+            from ris_twin.io import sample_label
+
+            try:
+                sample_label(self.run_id)
+            except RisTwinError as exc:
+                raise NodeConfigError("run_id", self.run_id, exc.rule) from None
+
+    def session_config(self) -> Any:
+        """The twin session's SessionConfig."""
+        from ris_twin.twin.session import SessionConfig
+
+        ck = None if self.checkpoint_dir.strip().lower() == "off" else self.checkpoint_dir
+        return SessionConfig(platform=self.platform, direction_deg=self.direction_deg,
+                             sample_rate_hz=self.sample_rate_hz, alarms=self.alarm_config(),
+                             from_test_info=self.from_test_info, dead_input_s=self.dead_input_s,
+                             start_timeout_s=self.start_timeout_s, run_id=self.run_id, checkpoints=ck,
+                             info_wait_s=self.info_wait_s)
 
     def alarm_config(self) -> Any:
         """The engine's AlarmConfig (validated there)."""

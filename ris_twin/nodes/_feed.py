@@ -14,7 +14,7 @@ import numpy as np
 
 from ris_twin.io import decode_block, open_bag
 from ris_twin.motion import load_motion
-from ris_twin.nodes._align import COLUMNS
+from ris_twin.twin.align import COLUMNS
 from ris_twin.twin.test_info import info_json, with_status
 from ris_twin.nodes._params import NodeConfigError
 from ris_twin.nodes._record import record_info

@@ -104,9 +104,15 @@ def _status(ev: AlarmEvent) -> DiagnosticStatus:
     return st
 
 
-def alarm_array(t: float, status: dict[str, AlarmEvent]) -> DiagnosticArray:
-    """/ris/twin/alarms: one DiagnosticStatus per kind ('ris_twin/<kind>'), stamped ``t``."""
+def alarm_array(t: float, status: dict[str, AlarmEvent], run_id: str = "") -> DiagnosticArray:
+    """/ris/twin/alarms: one DiagnosticStatus per kind ('ris_twin/<kind>'), stamped ``t``; each names
+    the run (KeyValue ``run_id``), so that a listener keeps only its own run's alarms."""
     msg = DiagnosticArray()
     msg.header.stamp = stamp_from_seconds(t) if math.isfinite(t) else stamp_from_seconds(0.0)
-    msg.status = [_status(ev) for ev in status.values()]
+    out = []
+    for ev in status.values():
+        st = _status(ev)
+        st.values = [*st.values, KeyValue(key="run_id", value=run_id)]
+        out.append(st)
+    msg.status = out
     return msg

@@ -1,41 +1,73 @@
-"""The live runner's own node: prints alarms as they are raised, keeps the twin's rows for the summary."""
+"""The live runner's own node: prints its run's alarms as they are raised, keeps its run's twin rows for
+the summary, looks at the domain before a run starts and announces how the run ended."""
 from __future__ import annotations
 
+import json
+import math
 import threading
+import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
-from ris_twin.io import BlockError, decode_block, load_contract
+from ris_twin.io import BlockError, block_run, decode_block, load_contract
 from ris_twin.nodes._qos import qos_profile
+from ris_twin.twin.run_identity import describe_origin, parse_ready
+from ris_twin.twin.run_status import RunStatus
 
-__all__ = ["RunnerNode"]
+__all__ = ["RunnerNode", "probe_domain"]
 
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+PROBE_S = 1.0
+"""How long the runner listens to the domain for another run before it starts its own (s)."""
 
 
 class RunnerNode(Node):
-    """Subscribes to /ris/twin/alarms and /ris/twin/block."""
+    """Subscribes to /ris/twin/alarms, /ris/twin/block, /ris/test_info and /ris/twin/ready (its run's only)."""
 
-    def __init__(self, echo: Callable[[str], None], **kw: object) -> None:
+    def __init__(self, echo: Callable[[str], None], run_id: str = "", **kw: object) -> None:
         super().__init__("ris_live_runner", **kw)  # type: ignore[arg-type]
         c = load_contract()
         self.contract = c
         self.echo = echo
+        self.run_id = run_id
         self.lock = threading.Lock()
         self.rows: list[np.ndarray] = []
         self.columns: tuple[str, ...] = ()
         self.ended = False
         self.levels: dict[str, int] = {}
         self.raised: list[tuple[str, int, str, str]] = []
-        tb, al = c.topic("twin_block"), c.topic("alarms")
+        self.infos: dict[str, dict[str, Any]] = {}
+        self.readies: dict[str, str] = {}
+        self.t_last = math.nan
+        tb, al, ti, rd, rs = (c.topic(k) for k in ("twin_block", "alarms", "test_info", "twin_ready", "run_status"))
         self.create_subscription(Float64MultiArray, tb.name, self._on_block, qos_profile(tb, depth=1000))
         self.create_subscription(DiagnosticArray, al.name, self._on_alarms, qos_profile(al))
+        self.create_subscription(String, ti.name, self._on_info, qos_profile(ti))
+        self.create_subscription(String, rd.name, self._on_ready, qos_profile(rd))
+        self.status_pub = self.create_publisher(String, rs.name, qos_profile(rs))
+
+    def _on_info(self, msg: String) -> None:
+        try:
+            doc = json.loads(msg.data)
+        except ValueError:
+            return
+        if isinstance(doc, dict):
+            self.infos[str(doc.get("run_id", ""))] = doc
+
+    def _on_ready(self, msg: String) -> None:
+        ready = parse_ready(msg.data)
+        if ready is not None:
+            self.readies[ready.run_id] = describe_origin(ready.origin)
 
     def _on_block(self, msg: Float64MultiArray) -> None:
+        if block_run(msg) != self.run_id:
+            return
         try:
             cols, data = decode_block(msg)
         except BlockError:
@@ -46,10 +78,14 @@ class RunnerNode(Node):
             else:
                 self.columns = cols
                 self.rows.append(data)
+                self.t_last = float(data[-1, 0])
                 self.ended = False
 
     def _on_alarms(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
+            run = next((kv.value for kv in st.values if kv.key == "run_id"), "")
+            if run != self.run_id:
+                continue
             kind = st.name.removeprefix("ris_twin/")
             level = int.from_bytes(st.level, "little") if isinstance(st.level, bytes) else int(st.level)
             if self.levels.get(kind, 0) != level:
@@ -59,7 +95,42 @@ class RunnerNode(Node):
                     self.raised.append((kind, level, stamp, st.message))
                 self.echo(f"[alarm] t = {stamp or '?'} s  {kind}: {LEVELS.get(level, level)}  {st.message}")
 
+    def publish_status(self, status: str, reason: str) -> None:
+        """/ris/run_status: how the run ended (completed / interrupted / failed, with the reason)."""
+        st = RunStatus(status, reason, self.run_id or None, None if math.isnan(self.t_last) else self.t_last, time.time())
+        self.status_pub.publish(String(data=st.to_json()))
+
     def table(self) -> tuple[tuple[str, ...], np.ndarray]:
-        """The twin's rows received so far."""
+        """The twin's rows of this run received so far, one per stamp (a resumed twin may repeat rows)."""
         with self.lock:
-            return self.columns, (np.vstack(self.rows) if self.rows else np.empty((0, len(self.columns))))
+            rows = np.vstack(self.rows) if self.rows else np.empty((0, len(self.columns)))
+        if rows.shape[0] > 1:
+            keep = np.concatenate([[True], rows[1:, 0] > np.maximum.accumulate(rows[:-1, 0])])
+            rows = rows[keep]
+        return self.columns, rows
+
+
+def probe_domain(runner: RunnerNode, exe: SingleThreadedExecutor, seconds: float = PROBE_S) -> str | None:
+    """Listen to the domain for ``seconds``: a description of another live run on it, or None.
+
+    A run is live on the domain when some node publishes the run's topics (test_info, table
+    motion, twin output or readiness); its latched test_info or readiness names it.
+    """
+    names = [runner.contract.topic(k).name for k in ("test_info", "table_motion", "twin_block", "twin_ready")]
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        exe.spin_once(timeout_sec=0.05)
+    busy = [n for n in names if runner.count_publishers(n) > 0]
+    if not busy:
+        return None
+    for _ in range(10):  # the latched test_info/ready of the other run, if it has one
+        if runner.infos or runner.readies:
+            break
+        exe.spin_once(timeout_sec=0.05)
+    runs = [f"run {rid[:8] or '(no id)'} of {describe_origin(doc) or 'an unknown source'}, status "
+            f"{doc.get('status', '?')}" for rid, doc in runner.infos.items()]
+    runs += [f"a twin serving run {rid[:8] or '(none yet)'} ({who})" for rid, who in runner.readies.items()
+             if rid not in runner.infos]
+    pubs = {n: ", ".join(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in runner.get_publishers_info_by_topic(n))
+            for n in busy}
+    return "; ".join(runs or ["publishers " + "; ".join(f"{n}: {p}" for n, p in pubs.items())])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
 import signal
 import tempfile
@@ -22,18 +23,24 @@ from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
 from ris_twin import limits
+from ris_twin.errors import RisTwinError
 from ris_twin.model import response
 from ris_twin.motion.synthetic import write_csv
 from ris_twin.twin.test_info import platform_dict
 from ris_twin.nodes._procs import Child, live_env, write_params
 from ris_twin.nodes._record import absolute_spec, direction_text, spec_base
-from ris_twin.nodes._runner import RunnerNode
+from ris_twin.nodes._runner import RunnerNode, probe_domain
+from ris_twin.twin.run_identity import new_id
 
 if TYPE_CHECKING:
     from ris_twin.model import PlatformParams
     from ris_twin.motion import GroundMotion
 
-__all__ = ["add_live_arguments", "run_live"]
+__all__ = ["LiveError", "add_live_arguments", "run_live"]
+
+
+class LiveError(RisTwinError):
+    """ris-twin live cannot run (a busy domain, ...)."""
 
 
 def _echo(text: str) -> None:
@@ -155,8 +162,12 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         tmp = Path(tmpd)
         nodes = _node_params(args, tmp, params=params, motion=motion, deg=direction_deg, scale=scale_percent,
                              duration=duration, bag=bag)
+        run_id = new_id()  # the run's identity: test_info announces it, every block carries it
+        nodes["table_source"].update(run_id=run_id, wait_for_twin=True)
+        nodes["twin"].update(run_id=run_id)
+        nodes["ris_recorder"].update(run_id=run_id)
         runner_fn = _run_single if args.single_process else _run_processes
-        code, runner = runner_fn(nodes, tmp, echo)
+        code, runner = runner_fn(nodes, tmp, echo, run_id)
         if runner is not None:
             _summary(runner, params, bag, _echo)
             runner.destroy_node()
@@ -176,21 +187,59 @@ class _Stop:
             signal.signal(s, h)
 
 
-def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tuple[int, RunnerNode | None]:
-    env = live_env()
-    import os
+def _how(child: Child) -> str:
+    """How a child ended ('twin killed by signal SIGKILL', 'exited with code 1')."""
+    describe = getattr(child, "describe", None)
+    return describe() if callable(describe) else f"exit code {child.poll()}"
 
-    os.environ["ROS_DOMAIN_ID"], os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_DOMAIN_ID"], "LOCALHOST"
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]), signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    runner = RunnerNode(echo, context=ctx)
-    exe = SingleThreadedExecutor(context=ctx)
-    exe.add_node(runner)
+
+def _init_free_domain(env: dict[str, str], echo: Any, run_id: str) -> tuple[Context, RunnerNode, SingleThreadedExecutor]:
+    """A runner node on a domain where no other run is live: the user's ROS_DOMAIN_ID (refused when
+    busy) or, when none was set, a free one of 100-199 (said which).
+
+    Raises:
+        LiveError: the user's domain has another live run on it (names it), or no free domain found.
+    """
+    import random
+
+    chosen = "ROS_DOMAIN_ID" in os.environ
+    domain = int(env["ROS_DOMAIN_ID"])
+    tried: list[int] = []
+    for _attempt in range(6):
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        runner = RunnerNode(echo, run_id, context=ctx)
+        exe = SingleThreadedExecutor(context=ctx)
+        exe.add_node(runner)
+        other = probe_domain(runner, exe)
+        if other is None:
+            if tried:
+                echo(f"live: domain{'s' if len(tried) > 1 else ''} {', '.join(map(str, tried))} busy with another "
+                     f"run; this run uses ROS_DOMAIN_ID={domain}")
+            env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"] = str(domain)
+            return ctx, runner, exe
+        exe.shutdown()
+        runner.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        if chosen:
+            raise LiveError("ROS_DOMAIN_ID", domain, f"another run is live on this domain ({other}); stop it, or "
+                            "choose a free domain (unset ROS_DOMAIN_ID and ris-twin live picks one)")
+        tried.append(domain)
+        domain = random.SystemRandom().randint(100, 199)  # noqa: S311 - not a secret
+    raise LiveError("ROS_DOMAIN_ID", tried, "every domain tried has another live run")
+
+
+def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: str
+                   ) -> tuple[int, RunnerNode | None]:
+    env = live_env()
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx, runner, exe = _init_free_domain(env, echo, run_id)
     stop = _Stop()
     files = {k: write_params(tmp / f"{k}.yaml", k, v) for k, v in nodes.items()}
     mod = {"table_source": "table_source", "twin": "twin", "ris_recorder": "recorder"}
+    names = {"table_source": "table source", "twin": "twin", "ris_recorder": "recorder"}
     kids: dict[str, Child] = {}
-    code = 0
+    code, status, reason = 0, "completed", ""
     try:
         for key in ("ris_recorder", "twin"):
             kids[key] = Child(mod[key], files[key], tmp / f"{key}.log", env)
@@ -200,9 +249,10 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tu
                 runner.count_subscribers(tm) >= 2 and runner.count_subscribers(tb) >= 2):  # noqa: PLR2004
             exe.spin_once(timeout_sec=0.05)
         kids["table_source"] = Child("table_source", files["table_source"], tmp / "table_source.log", env)
-        echo(f"live: domain {env['ROS_DOMAIN_ID']}, recording to {nodes['ris_recorder']['output']}")
+        echo(f"live: run {run_id[:8]} on domain {env['ROS_DOMAIN_ID']}, recording to {nodes['ris_recorder']['output']}")
         src_code: int | None = None
         end_wait: float | None = None
+        dead: str | None = None
         while not stop.flag.is_set():
             exe.spin_once(timeout_sec=0.05)
             src_code = kids["table_source"].poll() if src_code is None else src_code
@@ -210,21 +260,34 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tu
                 end_wait = time.monotonic() + (30.0 if src_code == 0 else 1.0)
             if end_wait is not None and (runner.ended or time.monotonic() > end_wait):
                 break
-            if any(k.poll() is not None for n, k in kids.items() if n != "table_source"):
+            dead = next((n for n, k in kids.items() if n != "table_source" and k.poll() is not None), None)
+            if dead is not None:
                 break
         t_end = time.monotonic() + 0.5
         while time.monotonic() < t_end:
             exe.spin_once(timeout_sec=0.05)
         if stop.flag.is_set():
             echo("live: interrupted, stopping the nodes")
-            code = 130
+            code, status, reason = 130, "interrupted", "ris-twin live stopped by a signal (Ctrl-C or SIGTERM)"
+        elif dead is not None:
+            how = _how(kids[dead])
+            echo(f"live: the {names[dead]} died ({how}); its log:\n{kids[dead].tail()}")
+            code, status, reason = 1, "failed", f"the {names[dead]} died ({how})"
         elif src_code:
-            echo(f"live: the table source failed (exit {src_code}):\n{kids['table_source'].tail()}")
-            code = 1
+            how = _how(kids["table_source"])
+            echo(f"live: the table source failed ({how}):\n{kids['table_source'].tail()}")
+            code, status, reason = 1, "failed", f"the table source failed ({how})"
         elif not runner.ended:
-            echo("live: the twin did not finish; its log:\n" + kids["twin"].tail())
-            code = 1
+            echo("live: the twin did not finish the run within 30 s of the input's end; its log:\n" + kids["twin"].tail())
+            code, status, reason = 1, "failed", "the twin did not finish the run within 30 s of the input's end"
+    except Exception as exc:  # noqa: BLE001 - reported in one line, never a traceback
+        echo(f"live: {exc}")
+        code, status, reason = 1, "failed", str(exc)
     finally:
+        runner.publish_status(status, reason)
+        t_end = time.monotonic() + 0.3
+        while time.monotonic() < t_end:
+            exe.spin_once(timeout_sec=0.05)
         for key in ("table_source", "twin", "ris_recorder"):
             if key in kids:
                 kids[key].stop()
@@ -234,23 +297,26 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tu
     return code, runner
 
 
-def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tuple[int, RunnerNode | None]:
+def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: str
+                ) -> tuple[int, RunnerNode | None]:
     from ris_twin.nodes.recorder import Recorder
     from ris_twin.nodes.table_source import TableSource
     from ris_twin.nodes.twin import TwinNode
 
     env = live_env()
-    import os
-
-    os.environ["ROS_DOMAIN_ID"], os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_DOMAIN_ID"], "LOCALHOST"
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx, runner, probe_exe = _init_free_domain(env, echo, run_id)
+    probe_exe.shutdown()
+    runner.destroy_node()
+    rclpy.try_shutdown(context=ctx)
     files = [str(write_params(tmp / f"{k}.yaml", k, v)) for k, v in nodes.items()]
     argv = ["--ros-args", *[x for f in files for x in ("--params-file", f)]]
     rclpy.init(args=argv, domain_id=int(env["ROS_DOMAIN_ID"]))
     exe = MultiThreadedExecutor(num_threads=4)
     made: list[Any] = []
-    code = 0
+    code, status, reason = 0, "completed", ""
     try:
-        runner = RunnerNode(echo)
+        runner = RunnerNode(echo, run_id)
         recorder, twin = Recorder(), TwinNode()
         made += [runner, recorder, twin]
         for n in made:
@@ -258,20 +324,23 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any) -> tuple
         source = TableSource()
         made.append(source)
         exe.add_node(source)
-        echo(f"live (single process): domain {env['ROS_DOMAIN_ID']}")
+        echo(f"live (single process): run {run_id[:8]} on domain {env['ROS_DOMAIN_ID']}")
         exe.spin_until_future_complete(source.done)
         end = time.monotonic() + 30.0
         while not runner.ended and time.monotonic() < end:
             exe.spin_once(timeout_sec=0.05)
-        for _ in range(10):
-            exe.spin_once(timeout_sec=0.05)
-        code = 0 if runner.ended else 1
+        if not runner.ended:
+            code, status, reason = 1, "failed", "the twin did not finish the run within 30 s of the input's end"
     except KeyboardInterrupt:
-        code = 130
+        code, status, reason = 130, "interrupted", "ris-twin live stopped by Ctrl-C"
     except Exception as exc:  # noqa: BLE001 - reported, never a traceback
         echo(f"live: {exc}")
-        code = 1
+        code, status, reason = 1, "failed", str(exc)
     finally:
+        if made:
+            made[0].publish_status(status, reason)
+            for _ in range(6):
+                exe.spin_once(timeout_sec=0.05)
         for n in reversed(made):
             if hasattr(n, "close"):
                 n.close()

@@ -1,6 +1,7 @@
-"""The table source node: publishes the input sample blocks of a simulated test or a replayed bag."""
+"""The table source node: publishes one run's input sample blocks (a simulated test or a replayed bag)."""
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -14,13 +15,15 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
-from ris_twin.errors import RisTwinError
-from ris_twin.io import fill_float64_multiarray, load_contract
+from ris_twin.errors import RisTwinError, one_line
+from ris_twin.io import block_run, fill_float64_multiarray, load_contract
 from ris_twin.nodes._config import SOURCE_PARAMS, SourceConfig
 from ris_twin.nodes._feed import Step, bag_feed, sim_feed
 from ris_twin.nodes._params import declare, on_set
 from ris_twin.nodes._qos import qos_profile, stamp_from_seconds
-
+from ris_twin.nodes._watchdog import install_parent_watchdog
+from ris_twin.twin.run_identity import new_id, origin_fields, parse_ready
+from ris_twin.twin.test_info import KIND, with_fields
 
 # rate 0 without a twin to pace against (DDS acks across processes wait for heartbeats): one step
 # per 2 ms, within what an rclpy subscriber takes (docs/nodes.md).
@@ -28,68 +31,107 @@ NO_TWIN_STEP_S = 0.002
 
 
 class TableSource(Node):
-    """Paces the feed's steps by their sample time (x ``rate``) or by the subscribers (``rate`` 0)."""
+    """Paces the feed's steps by their sample time (x ``rate``) or by the run's twin (``rate`` 0)."""
 
     def __init__(self) -> None:
         super().__init__("table_source")
-        self.contract = load_contract()
+        self.contract = c = load_contract()
         self.cfg = SourceConfig.from_values(declare(self, SOURCE_PARAMS))
         self.add_on_set_parameters_callback(on_set(self, SourceConfig.from_values, self._apply))
         self.done, self.exit_code = Future(), 0
-        self.feed = bag_feed(self.cfg, self.contract) if self.cfg.bag else sim_feed(self.cfg)
-        c = self.contract
+        self.feed = bag_feed(self.cfg, c) if self.cfg.bag else sim_feed(self.cfg)
+        self.run_id, self.instance = self.cfg.run_id or new_id(), new_id()
+        base = self.feed.info or json.dumps({"kind": KIND, "version": 1, "source": "replay", "bag": self.cfg.bag})
+        self._info = with_fields(base, run_id=self.run_id, **origin_fields(self.get_name(), self.instance))
         self.pubs = {k: self.create_publisher(Float64MultiArray, c.topic(k).name, qos_profile(c.topic(k)))
                      for k in self.feed.keys}
         self.info_pub = self.create_publisher(String, c.topic("test_info").name, qos_profile(c.topic("test_info")))
-        if self.feed.info is not None:
-            self.info_pub.publish(String(data=self.feed.info))
+        self._set_status("starting")
         self.clock_pub = (self.create_publisher(Clock, c.topic("clock").name, qos_profile(c.topic("clock")))
                           if self.cfg.publish_clock else None)
-        tw = c.topic("twin_block")
+        tw, rd = c.topic("twin_block"), c.topic("twin_ready")
         self.create_subscription(Float64MultiArray, tw.name, self._on_twin, qos_profile(tw))
-        self._twin_t, self._sent_t, self._clock_wall = -math.inf, -math.inf, 0.0
+        self.create_subscription(String, rd.name, self._on_ready, qos_profile(rd))
+        self._twin_t, self._sent_t, self._clock_wall, self._twin_wall = -math.inf, -math.inf, 0.0, time.monotonic()
+        self._twin_instance: str | None = None
+        self._twin_lost = False
+        self._rewind: float | None = None
         self._steps, self._pass = self.feed.steps(), 0  # type: ignore[operator]
         self._next: Step | None = next(self._steps, None)
         self._anchor: tuple[float, float] | None = None
         self._started, self._wait_start, self.n_steps, self._last_step_wall = False, time.monotonic(), 0, -math.inf
         self.create_timer(0.001 if self.cfg.rate == 0 else 0.002, self._tick)
+        install_parent_watchdog(self)
         src = self.cfg.bag or f"{self.cfg.motion} at {self.cfg.scale_percent:g} %, {self.cfg.direction}"
-        self.get_logger().info(f"table source: {src}; streams {list(self.feed.keys)}, "
+        self.get_logger().info(f"table source: run {self.run_id[:8]}, {src}; streams {list(self.feed.keys)}, "
                                f"{self.feed.duration:.3f} s, rate {self.cfg.rate or 'max'}")
+
+    def _set_status(self, status: str, **fields: object) -> None:
+        self._info = with_fields(self._info, status=status, **fields)
+        self.info_pub.publish(String(data=self._info))
 
     def _apply(self, cfg: SourceConfig) -> None:
         if (cfg.paused, cfg.rate) != (self.cfg.paused, self.cfg.rate):
             self._anchor = None
             self.get_logger().info("paused" if cfg.paused else f"running at rate {cfg.rate or 'max'}")
+            if self._started:
+                self._set_status("paused" if cfg.paused else "running")
         self.cfg = cfg
 
     def _on_twin(self, msg: Float64MultiArray) -> None:
         k, c = (msg.layout.dim[0].size, msg.layout.dim[1].size) if len(msg.layout.dim) == 2 else (0, 0)  # noqa: PLR2004
-        if k and len(msg.data) >= k * c:
-            self._twin_t = msg.data[(k - 1) * c]
+        if k and len(msg.data) >= k * c and block_run(msg) == self.run_id:
+            self._twin_t, self._twin_wall = msg.data[(k - 1) * c], time.monotonic()
+            if self._twin_lost:
+                self._twin_lost = False
+                self.get_logger().info(f"the twin answers again (t = {self._twin_t:.6f} s): paced by it")
+
+    def _on_ready(self, msg: String) -> None:
+        ready = parse_ready(msg.data)
+        if ready is None or ready.run_id != self.run_id or ready.instance == self._twin_instance:
+            return
+        restarted = self._twin_instance is not None
+        self._twin_instance, self._twin_wall, self._twin_lost = ready.instance, time.monotonic(), False
+        if restarted:
+            at = ready.resume_t
+            self.get_logger().warning(f"a new twin instance {ready.instance[:8]} serves run {self.run_id[:8]}; "
+                                      + (f"it resumes after t = {at:.6f} s" if at is not None else "no checkpoint"))
+            if self.cfg.rate == 0 and self._started:
+                self._rewind = at if at is not None else self._sent_t
+                self._twin_t = self._rewind
 
     def _ready(self) -> bool:
-        need = self.cfg.wait_for_subscribers
-        have = self.pubs["table_motion"].get_subscription_count()
         waited = time.monotonic() - self._wait_start
-        if have >= need or (self.cfg.wait_timeout_s and waited > self.cfg.wait_timeout_s):
-            if have < need:
-                self.get_logger().warning(f"starting with {have} of {need} subscribers after {waited:.1f} s")
-            self._started, self._twin_t = True, self._next.t if self._next else 0.0
+        have = self.pubs["table_motion"].get_subscription_count()
+        twin_ok = not self.cfg.wait_for_twin or self._twin_instance is not None
+        if (have >= self.cfg.wait_for_subscribers and twin_ok) or (self.cfg.wait_timeout_s
+                                                                    and waited > self.cfg.wait_timeout_s):
+            if have < self.cfg.wait_for_subscribers or not twin_ok:
+                self.get_logger().warning(f"starting after {waited:.1f} s with {have} of {self.cfg.wait_for_subscribers}"
+                                          f" subscribers{'' if twin_ok else ' and no twin ready for this run'}")
+            self._started, self._twin_t, self._twin_wall = True, self._next.t if self._next else 0.0, time.monotonic()
+            self._set_status("running" if not self.cfg.bag else "replaying", t_start=self._next.t if self._next else None)
         return self._started
 
     def _tick(self) -> None:
         if self.done.done() or self.cfg.paused or not (self._started or self._ready()):
             return
+        if self._rewind is not None:
+            self._seek(self._rewind)
         if self.cfg.rate == 0:
-            twin = self.count_publishers(self.contract.topic("twin_block").name) > 0
+            now = time.monotonic()
+            if not self._twin_lost and self._sent_t > self._twin_t and now - self._twin_wall > self.cfg.twin_timeout_s:
+                self._twin_lost = True
+                self.get_logger().warning(f"no output of the twin for {now - self._twin_wall:.1f} s (last t = "
+                                          f"{self._twin_t:.6f} s): going on unpaced; a restarted twin is picked up")
+            paced = not self._twin_lost and self.count_publishers(self.contract.topic("twin_block").name) > 0
             for _ in range(8):
-                if self._next is None or (twin and self._sent_t - self._twin_t
+                if self._next is None or (paced and self._sent_t - self._twin_t
                                           > self.cfg.max_blocks_ahead * self.feed.block_dt):
                     break
-                if not twin and time.monotonic() - self._last_step_wall < NO_TWIN_STEP_S:
+                if not paced and time.monotonic() - self._last_step_wall < NO_TWIN_STEP_S:
                     break
-                self._publish_step(unpaced=not twin)
+                self._publish_step(unpaced=not paced)
         else:
             now = time.monotonic()
             if self._anchor is None and self._next is not None:
@@ -100,10 +142,20 @@ class TableSource(Node):
         if self._next is None:
             self._finish()
 
+    def _seek(self, t: float) -> None:
+        """Rate 0, a restarted twin: publish again from the first step with samples after ``t``."""
+        self._rewind = None
+        self._steps, self._pass = self.feed.steps(), 0  # type: ignore[operator]
+        nxt = next(self._steps, None)
+        while nxt is not None and max(float(d[-1, 0]) for _c, d in nxt.blocks.values()) <= t:
+            nxt = next(self._steps, None)
+        self._next, self._sent_t = nxt, t
+        self.get_logger().info(f"publishing again from t = {nxt.t if nxt else math.nan:.6f} s for the restarted twin")
+
     def _publish_step(self, *, unpaced: bool) -> None:
         step: Step = self._next  # type: ignore[assignment]
         for key, (cols, data) in step.blocks.items():
-            self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data))
+            self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data, run=self.run_id))
             self._sent_t = max(self._sent_t, float(data[-1, 0]))
         if unpaced:
             self._last_step_wall = time.monotonic()
@@ -123,14 +175,12 @@ class TableSource(Node):
     def _finish(self) -> None:
         for key, pub in self.pubs.items():
             cols = self.contract.topic(key).columns or ("t",)
-            pub.publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols)))))
-        if (info := self.feed.finished_info()) is not None:
-            self.info_pub.publish(String(data=info))
-        for pub in self.pubs.values():
+            pub.publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols))), run=self.run_id))
+        self._set_status("finished", t_last=self._sent_t)
+        for pub in self.pubs.values():  # bounded: a dead subscriber never holds the source
             pub.wait_for_all_acked(Duration(seconds=2.0))
         self.get_logger().info(f"finished: {self.n_steps} blocks, last sample t = {self._sent_t:.6f} s")
         self.done.set_result(True)
-
 
 
 def main(args: list[str] | None = None) -> int:
@@ -144,8 +194,11 @@ def main(args: list[str] | None = None) -> int:
     except RisTwinError as exc:
         rclpy.logging.get_logger("table_source").error(f"cannot start: {exc}")
         return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (KeyboardInterrupt, ExternalShutdownException, SystemExit):
         return 0
+    except Exception as exc:  # noqa: BLE001 - one line for the user, never a traceback
+        rclpy.logging.get_logger("table_source").fatal(f"table source stopped by an internal error: {one_line(exc)}")
+        return 1
     finally:
         if node is not None:
             node.destroy_node()

@@ -1,5 +1,7 @@
-"""The twin node: input sample blocks in, every integrated sample and the latest state and alarms out."""
+"""The twin node: its run's input blocks in, every integrated sample, the latest state and alarms out."""
 from __future__ import annotations
+
+import sys
 
 import numpy as np
 import rclpy
@@ -10,30 +12,34 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from ris_twin.io import BlockError, decode_block, fill_float64_multiarray, load_contract
+from ris_twin.errors import one_line
+from ris_twin.io import BlockError, block_run, decode_block, fill_float64_multiarray, load_contract
 from ris_twin.nodes import _messages as m
-from ris_twin.nodes._align import SENSORS
 from ris_twin.nodes._coalesce import Coalescer
 from ris_twin.nodes._config import TWIN_PARAMS, TwinNodeConfig
 from ris_twin.nodes._params import declare, on_set
 from ris_twin.nodes._qos import qos_profile
-from ris_twin.nodes._twin_core import TwinCore
+from ris_twin.nodes._watchdog import install_parent_watchdog
+from ris_twin.twin.align import SENSORS
+from ris_twin.twin.run_identity import ready_json
+from ris_twin.twin.session import END_OF_RUN, TwinCore
 
 INPUTS = ("table_motion", *SENSORS)
 OUTPUTS = {"twin_block": Float64MultiArray, "twin_state": JointState, "platform_pose": PoseStamped,
            "balls": PoseArray, "cabinet_accel": JointState, "measured_pose": PoseStamped,
-           "residual": JointState, "alarms": DiagnosticArray}
+           "residual": JointState, "alarms": DiagnosticArray, "twin_ready": String}
 
 
 class TwinNode(Node):
-    """Subscribes to the contract's input topics, feeds the twin engine, publishes its outputs."""
+    """Subscribes to the contract's input topics, feeds the twin session, publishes its outputs."""
 
     def __init__(self) -> None:
         super().__init__("twin")
         self.contract = load_contract()
         self.cfg = TwinNodeConfig.from_values(declare(self, TWIN_PARAMS))
         self.add_on_set_parameters_callback(on_set(self, TwinNodeConfig.from_values, self._apply))
-        self.core = TwinCore(self.cfg)
+        self.core = TwinCore(self.cfg.session_config(), describe_publishers=self._publisher_names,
+                             node=self.get_name())
         self.batch = Coalescer()
         self.pubs = {k: self.create_publisher(t, self.contract.topic(k).name, qos_profile(self.contract.topic(k)))
                      for k, t in OUTPUTS.items()}
@@ -44,22 +50,37 @@ class TwinNode(Node):
         info = self.contract.topic("test_info")
         self.create_subscription(String, info.name, self._on_info, qos_profile(info))
         self.expected: list[str] = []
-        self._graph_checked = False
-        self._dirty = False
+        self._graph_checked = self._dirty = False
+        self._ready_sent: object = None
         self._timer = self.create_timer(1.0 / self.cfg.output_rate_hz, self._tick)
-        self.get_logger().info(f"twin ready: {self.cfg.preset}, {self.cfg.direction}, {self.cfg.output_rate_hz:g} Hz")
+        install_parent_watchdog(self)
+        self._announce()
+        self.get_logger().info(f"twin ready: {self.cfg.preset}, {self.cfg.direction}, run "
+                               f"{self.cfg.run_id[:8] or '(the announced one)'}, {self.cfg.output_rate_hz:g} Hz")
 
     def _apply(self, cfg: TwinNodeConfig) -> None:
         rate_changed = cfg.output_rate_hz != self.cfg.output_rate_hz
-        self.cfg = self.core.cfg = cfg
+        self.cfg = cfg
+        self.core.cfg = cfg.session_config()
         if rate_changed:
             self._timer.cancel()
             self._timer = self.create_timer(1.0 / cfg.output_rate_hz, self._tick)
 
-    def _on_info(self, msg: String) -> None:
-        line = self.core.test_info(msg.data)
-        if line:
+    def _publisher_names(self, topic: str) -> str:
+        infos = self.get_publishers_info_by_topic(topic)
+        return ", ".join(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos)
+
+    def _announce(self) -> None:
+        ready = self.core.ready()
+        if ready is not None and ready != self._ready_sent:
+            self._ready_sent = ready
+            self.pubs["twin_ready"].publish(String(data=ready_json(ready)))
+        for line in self.core.take_logs():
             self.get_logger().info(line)
+
+    def _on_info(self, msg: String) -> None:
+        self._publish(self.core.test_info(msg.data) or [])
+        self._announce()
 
     def _on_block(self, key: str, msg: Float64MultiArray) -> None:
         try:
@@ -69,9 +90,7 @@ class TwinNode(Node):
             self._publish_alarms()
             return
         self._expect(key)
-        self._publish(self.core.push(key, cols, data, self.expected))
-        if key == "table_motion" and data.shape[0] == 0:
-            self._publish_end()
+        self._publish(self.core.push(key, cols, data, self.expected, block_run(msg)))
 
     def _expect(self, key: str) -> None:
         if not self.expected and not self._graph_checked:
@@ -81,70 +100,87 @@ class TwinNode(Node):
             self.expected.append(key)
 
     def _publish(self, outs: list, *, flush: bool = False) -> None:
-        ready = [self.batch.add(out) for out in outs]
-        if flush or self.core.new_events:
-            ready.append(self.batch.flush())
-        for batch in filter(None, ready):
-            self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), *batch))
-            self._dirty = True
+        run = self.core.run_id
+        for out in outs:
+            if out is END_OF_RUN:
+                self._publish_end(run)
+                continue
+            if (batch := self.batch.add(out)) is not None:
+                self._send(batch, run)
+        if (flush or self.core.new_events) and (batch := self.batch.flush()) is not None:
+            self._send(batch, run)
         if self.core.new_events:
             self._publish_alarms()
+        self._announce()
 
-    def _publish_end(self) -> None:
-        self._publish([], flush=True)
+    def _send(self, batch: tuple, run: str) -> None:
+        self.core.save_checkpoint()  # before publishing: a twin killed in between loses a batch, never repeats one
+        self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), *batch, run=run))
+        self._dirty = True
+
+    def _publish_end(self, run: str) -> None:
+        if (batch := self.batch.flush()) is not None:
+            self._send(batch, run)
         self._tick()
         cols = self.core.columns()
-        self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols)))))
-        self.get_logger().info(f"input ended after {self.core.n_samples} samples (t = {self.core.last_t:.6f} s)")
+        self.pubs["twin_block"].publish(fill_float64_multiarray(Float64MultiArray(), cols,
+                                                                np.empty((0, len(cols))), run=run))
+        self.get_logger().info(f"end of run segment after {self.core.n_samples} samples (t = {self.core.last_t:.6f} s)")
 
     def _publish_alarms(self) -> None:
         events = [e for e in self.core.new_events if e.level > 0] or self.core.new_events
         stamp = min((e.stamp for e in events), default=self.core.last_t)
         for ev in events:
             text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
-            if ev.level:
+            if ev.level:  # two calls: rclpy's logger keeps one severity per call site
                 self.get_logger().warning(text)
             else:
                 self.get_logger().info(text)
         self.core.new_events.clear()
         if self.core.status:
-            self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status))
+            self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status, self.core.run_id))
 
     def _tick(self) -> None:
-        self._publish(self.core.poll(self.expected, self.cfg.dead_input_s), flush=True)
+        self._publish(self.core.poll(self.expected), flush=True)
         out = self.core.latest
         if out is None or not self._dirty:
-            if self.core.status and self.core.new_events:
-                self._publish_alarms()
             return
         self._dirty = False
         t, y, frame = float(out.t[-1]), out.states[-1], self.contract.topic("twin_state").frame or "table"
         self.pubs["twin_state"].publish(m.state(t, frame, out.block_columns()[1:1 + y.shape[0]], y))
         self.pubs["platform_pose"].publish(m.pose_stamped(t, frame, y[:3]))
         self.pubs["balls"].publish(m.balls(t, frame, self.core.bearing_xy(), y))
-        self.pubs["cabinet_accel"].publish(m.cabinet_accel(t, frame, out.cabinet_acc[-1],
-                                                           self.core.platform.gravity))
+        self.pubs["cabinet_accel"].publish(m.cabinet_accel(t, frame, out.cabinet_acc[-1], self.core.platform.gravity))
         if out.measured is not None:
             self.pubs["measured_pose"].publish(m.pose_stamped(t, frame, out.measured[-1]))
         if out.residual is not None:
             self.pubs["residual"].publish(m.joint_state(t, frame, m.RESIDUAL_NAMES, out.residual[-1]))
-        self.pubs["alarms"].publish(m.alarm_array(t, self.core.status))
+        self.pubs["alarms"].publish(m.alarm_array(t, self.core.status, self.core.run_id))
+
+    def close(self) -> None:
+        """Keep the last state for a restart (the run is not over: no end marker was seen)."""
+        self.core.save_checkpoint()
 
 
-def main(args: list[str] | None = None) -> None:
-    """Run the twin node until shutdown (Ctrl-C or SIGTERM)."""
+def main(args: list[str] | None = None) -> int:
+    """Run the twin node until shutdown (Ctrl-C, SIGTERM, or the parent's death); the exit code."""
     rclpy.init(args=args)
-    node = None
+    node, code = None, 0
     try:
         node = TwinNode()
         rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (KeyboardInterrupt, ExternalShutdownException, SystemExit):
         pass
+    except Exception as exc:  # noqa: BLE001 - one line for the user, never a traceback
+        rclpy.logging.get_logger("twin").fatal(f"twin stopped by an internal error: {one_line(exc)}")
+        code = 1
     finally:
         if node is not None:
+            node.close()
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -122,7 +122,9 @@ def plan(block: InputBlock, last_t: float | None, last_a: NDArray[np.float64] | 
     if cand.size == 0:
         return [], issues
     tc = t[cand]
-    prev = np.concatenate([[-math.inf if last_t is None else last_t], np.maximum.accumulate(tc)[:-1]])
+    # every sample against the largest stamp accepted so far, the last block's included (the rule
+    # above; comparing only the first sample with last_t let a restarted clock's block through)
+    prev = np.maximum.accumulate(np.concatenate([[-math.inf if last_t is None else last_t], tc]))[:-1]
     keep = tc > prev
     _count_issue(issues, tc == prev, tc, fallback, "duplicate_stamp", "with a duplicate stamp dropped")
     _count_issue(issues, tc < prev, tc, fallback, "out_of_order", "out of order dropped")

@@ -19,6 +19,7 @@ from ris_twin.twin._ingest import plan
 from ris_twin.twin.alarms import (AccelerationAlarm, DisplacementMarginAlarm, HealthMonitor, ImpactAlarm, Issue,
                                   MeasuredImpactAlarm)
 from ris_twin.twin.blocks import ALARM_KINDS, ERROR, WARN, OutputBlock, block_columns
+from ris_twin.twin.errors import TwinError
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -115,6 +116,66 @@ class TwinEngine:
         """The latest event per alarm kind."""
         alarms = (self._impact, self._margin, self._accel, self._measured, self._health)
         return {a.kind: a.status for a in alarms}
+
+    def saved_state(self) -> tuple[float, NDArray[np.float64], NDArray[np.float64]] | None:
+        """(t, ag, state) after the last accepted sample (what a checkpoint keeps), None before the first."""
+        if self._stepper is None or self._last_t is None or self._last_a is None:
+            return None
+        return self._last_t, self._last_a.copy(), self._stepper.state
+
+    def resume(self, t: float, ag: NDArray[np.float64], state: NDArray[np.float64], n_samples: int = 0) -> None:
+        """Go on from a saved (t, ag, state): the next sample steps on from it exactly as if the twin
+        had never stopped (bit for bit, the stepper is restarted there); alarms start from OK.
+
+        Raises:
+            TwinError: ``state`` is not the platform's (6 + 2n,) or not finite.
+        """
+        p = self.cfg.params
+        y = np.asarray(state, dtype=np.float64)
+        a = np.asarray(ag, dtype=np.float64).reshape(2)
+        if y.shape != (p.n_states,) or not (np.isfinite(y).all() and np.isfinite(a).all() and math.isfinite(t)):
+            raise TwinError("TwinEngine.resume(state)", y.shape, f"must be {p.n_states} finite values")
+        self._stepper = RealTimeStepper(p, self.cfg.sample_dt, y0=y, ag0=(float(a[0]), float(a[1])), t0=float(t))
+        self._last_t, self._last_a, self._n = float(t), a.copy(), int(n_samples)
+
+    def state_from_pose(self, block: InputBlock, window: int = 64
+                        ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]] | None:
+        """An initial (t, ag, state) at the first sample of ``block`` from the measured platform pose.
+
+        The string pots give (u, theta) exactly (the inverse of Ch. 2.3); the rates come from a
+        least-squares quadratic over the first ``window`` samples (15.6 ms at 4096 Hz: 0.2 mm pot
+        noise gives ~10 mm/s rate error); each ball is put midway, r_i = p_i / 2 with p_i the bearing
+        displacement (what the thesis' r = u/2 assumes; the real r_i depend on the path, eq 4.2, so
+        the balls' offsets are the least certain part of such a start). None without string pots,
+        a layout, or 3 finite samples.
+        """
+        layout = self.cfg.layout
+        if layout is None or block.string_pots is None or block.t.shape[0] == 0:
+            return None
+        m = min(window, block.t.shape[0])
+        t, dl, d, a = block.t[:m], block.string_pots[:m], block.d[:m], block.a[:m]
+        ok = np.isfinite(t) & np.isfinite(dl).all(axis=1) & np.isfinite(d).all(axis=1) & np.isfinite(a).all(axis=1)
+        if ok.sum() < 3:  # noqa: PLR2004
+            return None
+        t, dl, d, a = t[ok], dl[ok], d[ok], a[ok]
+        try:
+            u, th = pose_from_string_pots(layout, dl + layout.initial_lengths, d)
+        except SensorError:
+            return None
+        tau = t - t[0]
+        deg = 2 if tau.shape[0] >= 5 else 1  # noqa: PLR2004
+        pose = np.column_stack([u, th])
+        coef = np.polynomial.polynomial.polyfit(tau, pose, deg)  # (deg + 1, 3): value, rate, ...
+        q0, dq0 = coef[0], coef[1]
+        p = self.cfg.params
+        y = np.zeros(p.n_states)
+        y[0:3], y[3:6] = q0, dq0
+        c, s = math.cos(q0[2]), math.sin(q0[2])
+        xi = self._xi
+        px = q0[0] + (c - 1.0) * xi[:, 0] - s * xi[:, 1]
+        py = q0[1] + s * xi[:, 0] + (c - 1.0) * xi[:, 1]
+        y[6::2], y[7::2] = 0.5 * px, 0.5 * py
+        return float(t[0]), a[0].copy(), y
 
     # ------------------------------------------------------------------ processing
     def _integrate(self, segments: list, issues: list[Issue]) -> tuple[list, list, list, list, list]:

@@ -14,7 +14,7 @@ from ris_twin.errors import RisTwinError
 from ris_twin.model import PlatformParams
 from ris_twin.model.params import params_from_dict
 
-__all__ = ["KIND", "info_doc", "info_json", "parse_info", "platform_dict", "with_status"]
+__all__ = ["KIND", "info_doc", "info_json", "parse_info", "platform_dict", "with_fields", "with_status"]
 
 KIND = "ris_twin/test_info"
 
@@ -45,6 +45,23 @@ def with_status(text: str, status: str) -> str:
     if not isinstance(doc, dict):
         return text
     doc["status"] = status
+    return json.dumps(doc, sort_keys=True)
+
+
+def with_fields(text: str, **fields: Any) -> str:
+    """The same test_info with ``fields`` set (a run's id, its source, status, t_start); a key already
+    holding a different ``run_id`` is kept as ``recorded_run_id`` (a replayed bag's own run).
+    Unparseable text is returned unchanged."""
+    try:
+        doc = json.loads(text)
+    except ValueError:
+        return text
+    if not isinstance(doc, dict):
+        return text
+    old = doc.get("run_id")
+    if "run_id" in fields and old and old != fields["run_id"] and "recorded_run_id" not in doc:
+        doc["recorded_run_id"] = old
+    doc.update(fields)
     return json.dumps(doc, sort_keys=True)
 
 

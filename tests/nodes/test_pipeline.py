@@ -25,7 +25,8 @@ def _run(domain: int, tmp: Path, source: dict, twin: dict | None = None, keys=("
         for key in keys:  # the twin's outputs must reach us from the first sample on
             if key not in ("table_motion", "string_pots", "platform_accel", "test_info"):
                 assert col.wait_matched(key), f"{key}: the twin's publisher never matched"
-        src = start_node("table_source", domain, {"rate": 0.0, "wait_for_subscribers": 2, "direction": "side-to-side",
+        need = 1 + ("table_motion" in keys)  # the twin, and us when we listen to the table motion
+        src = start_node("table_source", domain, {"rate": 0.0, "wait_for_subscribers": need, "direction": "side-to-side",
                                                   **source}, log=tmp / "src.log")
         assert col.wait(lambda: col.ended("twin_block"), timeout), (tmp / "twin.log").read_text()
         assert src.wait(10) == 0, (tmp / "src.log").read_text()

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ris_twin.twin import InputBlock
+from ris_twin.twin.blocks import InputBlock
 
 if TYPE_CHECKING:
     from collections.abc import Sequence

@@ -1,0 +1,58 @@
+"""Write msg_config/params/{table_source,twin}.yaml and the parameter tables of docs/nodes.md from the
+nodes' ParamSpec tables (ris_twin/nodes/_config.py), so the three never disagree.
+
+Usage: python tools/params_files.py            (rewrites the two YAML files, prints the two tables)
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from ris_twin.nodes._config import SOURCE_PARAMS, TWIN_PARAMS  # noqa: E402
+
+HEAD = {"table_source": "# table_source parameters (ros2 run ris_twin table_source --ros-args --params-file this.yaml).",
+        "twin": "# twin parameters (ros2 run ris_twin twin --ros-args --params-file this.yaml)."}
+
+
+def _yaml(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return ".nan" if math.isnan(v) else repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_yaml(x) for x in v) + "]"
+    return str(v)
+
+
+def _range(s: object) -> str:
+    lo, hi = s.lo, s.hi  # type: ignore[attr-defined]
+    return "" if lo is None or hi is None else f"[{lo:g}, {hi:g}]"
+
+
+def main() -> None:
+    for node, specs in (("table_source", SOURCE_PARAMS), ("twin", TWIN_PARAMS)):
+        lines = [HEAD[node], "# Meaning and ranges: docs/nodes.md and `ros2 param describe /" + node + " <name>`.",
+                 f"{node}:", "  ros__parameters:"]
+        for s in specs:
+            if s.name == "topics":  # an empty list cannot be written in a params file
+                lines.append(f'    # topics: ["table_motion"]    # {s.description} (an empty list cannot be written in a '
+                             "params file: leave it out)")
+                continue
+            rng = _range(s)
+            lines.append(f"    {s.name}: {_yaml(s.default)}    # {s.description}" + (f"  {rng}" if rng else ""))
+        (REPO / "msg_config" / "params" / f"{node}.yaml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+        print(f"### `{node}` parameters\n\n| name | default | range | runtime | meaning |\n|---|---|---|---|---|")
+        for s in specs:
+            print(f"| `{s.name}` | `{s.default!r}` | {_range(s)} | {'no' if s.read_only else 'yes'} | {s.description} |")
+        print()
+
+
+if __name__ == "__main__":
+    main()
