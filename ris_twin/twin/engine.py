@@ -138,44 +138,64 @@ class TwinEngine:
         self._stepper = RealTimeStepper(p, self.cfg.sample_dt, y0=y, ag0=(float(a[0]), float(a[1])), t0=float(t))
         self._last_t, self._last_a, self._n = float(t), a.copy(), int(n_samples)
 
-    def state_from_pose(self, block: InputBlock, window: int = 64
-                        ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]] | None:
-        """An initial (t, ag, state) at the first sample of ``block`` from the measured platform pose.
+    def midway_balls(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(2n,) ball displacements r_i = p_i / 2 for the platform pose of state ``y`` (each ball midway
+        between its bowls), p_i = u + (R(theta) - I) xi_i the bearing displacement."""
+        c, s = math.cos(float(y[2])), math.sin(float(y[2]))
+        xi = self._xi
+        out = np.empty(2 * xi.shape[0])
+        out[0::2] = 0.5 * (y[0] + (c - 1.0) * xi[:, 0] - s * xi[:, 1])
+        out[1::2] = 0.5 * (y[1] + s * xi[:, 0] + (c - 1.0) * xi[:, 1])
+        return out
 
-        The string pots give (u, theta) exactly (the inverse of Ch. 2.3); the rates come from a
-        least-squares quadratic over the first ``window`` samples (15.6 ms at 4096 Hz: 0.2 mm pot
-        noise gives ~10 mm/s rate error); each ball is put midway, r_i = p_i / 2 with p_i the bearing
-        displacement (what the thesis' r = u/2 assumes; the real r_i depend on the path, eq 4.2, so
-        the balls' offsets are the least certain part of such a start). None without string pots,
-        a layout, or 3 finite samples.
+    def state_from_pose(self, block: InputBlock, ball_offsets: NDArray[np.float64] | None = None
+                        ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]] | None:
+        """An initial (t, ag, state) at the LAST sample of ``block`` from the measured platform pose.
+
+        The string pots give (u, theta) exactly (the inverse of Ch. 2.3) at every sample; the value
+        and rate at the last sample come from a least-squares cubic over the block (give it ~0.1 s:
+        with 0.2 mm pot noise the rate is then good to a few mm/s, where 16 samples gave 20-90 mm/s;
+        the fit's own error over 0.1 s of a ~2-s response is far below that). Each ball is put midway,
+        r_i = p_i / 2 with p_i the bearing displacement (what the thesis' r = u/2 assumes), plus
+        ``ball_offsets`` (2n,) if given (the offsets from midway of a checkpoint: they change only as
+        the platform rotates, eq 4.2). The balls' positions are the least certain part of such a
+        start: on the VERTEQ-II-like record at 60 % they are off by 2-19 mm midway, 2-14 mm with a
+        checkpoint's offsets. None without string pots, a layout, or 4 finite samples.
         """
         layout = self.cfg.layout
         if layout is None or block.string_pots is None or block.t.shape[0] == 0:
             return None
-        m = min(window, block.t.shape[0])
-        t, dl, d, a = block.t[:m], block.string_pots[:m], block.d[:m], block.a[:m]
+        t, dl, d, a = block.t, block.string_pots, block.d, block.a
         ok = np.isfinite(t) & np.isfinite(dl).all(axis=1) & np.isfinite(d).all(axis=1) & np.isfinite(a).all(axis=1)
-        if ok.sum() < 3:  # noqa: PLR2004
+        if ok.sum() < 4:  # noqa: PLR2004
             return None
         t, dl, d, a = t[ok], dl[ok], d[ok], a[ok]
         try:
             u, th = pose_from_string_pots(layout, dl + layout.initial_lengths, d)
         except SensorError:
             return None
-        tau = t - t[0]
-        deg = 2 if tau.shape[0] >= 5 else 1  # noqa: PLR2004
-        pose = np.column_stack([u, th])
-        coef = np.polynomial.polynomial.polyfit(tau, pose, deg)  # (deg + 1, 3): value, rate, ...
-        q0, dq0 = coef[0], coef[1]
+        # The platform's ABSOLUTE pose u + d is smooth (it is isolated); u itself carries the table's
+        # broadband motion, which no polynomial follows. So fit u + d and theta with a cubic, and the
+        # table's displacement and velocity with the LVDT plus the table accelerometer twice
+        # integrated: d(tau) = d0 + v0 tau + S2(tau), S2 = the double integral of a (trapezoids).
+        tau = t - t[-1]
+        deg = 3 if tau.shape[0] >= 20 else 1  # noqa: PLR2004
+        coef = np.polynomial.polynomial.polyfit(tau, np.column_stack([u + d, th]), deg)  # row 0 value, 1 rate
+        h = np.diff(tau)[:, None]
+        s1 = np.vstack([np.zeros((1, 2)), np.cumsum(0.5 * h * (a[1:] + a[:-1]), axis=0)])
+        s2 = np.vstack([np.zeros((1, 2)), np.cumsum(0.5 * h * (s1[1:] + s1[:-1]), axis=0)])
+        lin = np.polynomial.polynomial.polyfit(tau - tau[0], d - s2, 1)  # d0, v0 at the window's start
+        d_end = lin[0] + lin[1] * (tau[-1] - tau[0]) + s2[-1]
+        v_end = lin[1] + s1[-1]
+        q0 = np.array([coef[0, 0] - d_end[0], coef[0, 1] - d_end[1], coef[0, 2]])
+        dq0 = np.array([coef[1, 0] - v_end[0], coef[1, 1] - v_end[1], coef[1, 2]])
         p = self.cfg.params
         y = np.zeros(p.n_states)
         y[0:3], y[3:6] = q0, dq0
-        c, s = math.cos(q0[2]), math.sin(q0[2])
-        xi = self._xi
-        px = q0[0] + (c - 1.0) * xi[:, 0] - s * xi[:, 1]
-        py = q0[1] + s * xi[:, 0] + (c - 1.0) * xi[:, 1]
-        y[6::2], y[7::2] = 0.5 * px, 0.5 * py
-        return float(t[0]), a[0].copy(), y
+        y[6:] = self.midway_balls(y)
+        if ball_offsets is not None:
+            y[6:] += np.asarray(ball_offsets, dtype=np.float64).reshape(-1)
+        return float(t[-1]), a[-1].copy(), y
 
     # ------------------------------------------------------------------ processing
     def _integrate(self, segments: list, issues: list[Issue]) -> tuple[list, list, list, list, list]:

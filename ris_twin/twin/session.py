@@ -64,6 +64,10 @@ SESSION_KINDS = ("restart", "foreign_run")
 FOREIGN_CLEAR_S = 5.0
 """foreign_run clears after this long without a foreign message (wall time, s)."""
 
+POSE_WINDOW_S = 0.2
+"""A restart from the measured pose fits this much of it first (s): see TwinEngine.state_from_pose
+(0.1-0.2 s: rates within 1-11 mm/s on the VERTEQ-II-like record with lab noise; 0.4 s: 12-60 mm/s)."""
+
 MAX_HELD = 2000
 """Blocks held while a run's test_info is awaited (about 10 s of three 4096-Hz streams)."""
 
@@ -112,6 +116,16 @@ class SessionConfig:
 
 def _ok(kind: str) -> AlarmEvent:
     return AlarmEvent(kind, OK, math.nan, "OK", {})
+
+
+def _concat(blocks: list[InputBlock]) -> InputBlock:
+    def cat(name: str) -> NDArray[np.float64] | None:
+        parts = [getattr(b, name) for b in blocks]
+        return None if any(p is None for p in parts) else np.concatenate(parts)
+
+    return InputBlock(t=np.concatenate([b.t for b in blocks]), d=np.vstack([b.d for b in blocks]),
+                      a=np.vstack([b.a for b in blocks]), string_pots=cat("string_pots"),
+                      platform_accel=cat("platform_accel"))
 
 
 def _tail(block: InputBlock, keep: NDArray[np.bool_]) -> InputBlock:
@@ -247,6 +261,7 @@ class TwinCore:
         self._release_held()
 
     _pending_end: str | None = None
+    _pose: tuple[list[InputBlock], str, float, NDArray[np.float64] | None] | None = None
     _expected: tuple[str, ...] = ()
 
     def push(self, key: str, columns: Sequence[str], data: NDArray[np.float64], expected: Sequence[str],
@@ -427,6 +442,7 @@ class TwinCore:
         self.engine.reset()
         self._aligner = InputAligner()
         self.n_samples, self.last_t, self._first, self._resume_floor = 0, math.nan, False, -math.inf
+        self._pose = None
         self._event("restart", WARN, f"{why}: run segment {self.segment - 1} ended; segment {self.segment} starts "
                                      "from rest at its first sample", {"segment": str(self.segment)})
         return out
@@ -435,6 +451,7 @@ class TwinCore:
         self.engine.reset()
         self._aligner = InputAligner()
         self.n_samples, self.last_t, self._first, self._resume_floor = 0, math.nan, True, -math.inf
+        self._pose = None
         self.ended, self.latest, self._health = False, None, None
         self.session_status = {k: _ok(k) for k in SESSION_KINDS}
         self.status = dict(self.session_status)
@@ -472,23 +489,47 @@ class TwinCore:
         what = (f"the twin restarted in run {self.run_id[:8]}: {lost:.3f} s of samples missed after its checkpoint at "
                 f"t = {since:.6f} s" if ck is not None else
                 f"the twin joined run {self.run_id[:8]} late: {lost:.3f} s after its start at t = {since:.6f} s")
-        start = eng.state_from_pose(block)
-        if start is not None:
-            t0, a0, y0 = start
-            eng.resume(t0, a0, y0)
-            self._event("restart", ERROR, f"{what}; state re-initialised from the measured platform pose (string pots) "
-                                          f"at t = {t0:.6f} s, balls midway: predictions uncertain from t = {t0:.6f} s",
-                        {"uncertain_from": repr(t0), "lost_s": f"{lost:.6f}", "start": "measured_pose"}, stamp=t0)
-            return _tail(block, block.t > t0)
+        if block.string_pots is not None and eng.cfg.layout is not None:
+            dev = None if ck is None else ck.state[6:] - eng.midway_balls(ck.state)
+            self._pose = ([], what, lost, dev)  # POSE_WINDOW_S of measured poses first: see _pose_start
+            return self._pose_start(block)
         self._event("restart", ERROR, f"{what}; no measured pose (no string pots): started from rest at t = {t1:.6f} s: "
                                       f"predictions invalid from t = {t1:.6f} s until the platform is at rest",
                     {"uncertain_from": repr(t1), "lost_s": f"{lost:.6f}", "start": "rest"}, stamp=t1)
         return block
 
+    def _pose_start(self, block: InputBlock) -> InputBlock:
+        """Collect POSE_WINDOW_S of measured poses, then start at the window's last sample."""
+        assert self._pose is not None  # noqa: S101
+        blocks, what, lost, dev = self._pose
+        blocks.append(block)
+        n = sum(b.t.shape[0] for b in blocks)
+        if n * (1.0 / self._rate) < POSE_WINDOW_S:
+            return _tail(block, np.zeros(block.t.shape[0], dtype=bool))
+        self._pose = None
+        win = _concat(blocks)
+        start = self.engine.state_from_pose(win, dev)
+        if start is None:
+            t1 = float(win.t[0])
+            self._event("restart", ERROR, f"{what}; the measured pose could not be solved: started from rest at "
+                                          f"t = {t1:.6f} s: predictions invalid until the platform is at rest",
+                        {"uncertain_from": repr(t1), "lost_s": f"{lost:.6f}", "start": "rest"}, stamp=t1)
+            return win
+        t0, a0, y0 = start
+        self.engine.resume(t0, a0, y0)
+        self._event("restart", ERROR, f"{what}; state re-initialised from the measured platform pose (string pots, "
+                                      f"{n} samples) at t = {t0:.6f} s, balls {'midway' if dev is None else 'at the checkpoint offsets'}: "
+                                      f"predictions uncertain from "
+                                      f"t = {t0:.6f} s", {"uncertain_from": repr(t0), "lost_s": f"{lost + n / self._rate:.6f}",
+                                                          "start": "measured_pose"}, stamp=t0)
+        return _tail(win, win.t > t0)
+
     def _drain(self, expected: Sequence[str], *, force: bool) -> list[OutputBlock]:
         out = []
         while (block := self._aligner.pop(expected, force=force)) is not None:
-            if self._first:
+            if self._pose is not None:
+                block = self._pose_start(block)
+            elif self._first:
                 block = self._first_block(block)
             elif math.isfinite(self._resume_floor):
                 block = _tail(block, ~(block.t <= self._resume_floor))  # the overlap of a rewound source

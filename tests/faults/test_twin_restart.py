@@ -1,0 +1,91 @@
+"""A twin killed mid-test and restarted: it resumes (rate max: exactly, from its checkpoint, the source
+rewinds) or re-initialises from the measured pose (real time: samples were missed), and says so."""
+from __future__ import annotations
+
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tests.faults._harness import Procs, RunListener, by_stamp, reference, wait_for
+
+RUN = "f00dfeed0001"
+SOURCE = {"motion": "verteq2", "scale_percent": 60.0, "direction": "side-to-side", "sample_rate_hz": 1024.0,
+          "string_pot_noise_m": 2e-4, "lvdt_noise_m": 5e-5, "accel_noise": 0.02, "wait_for_twin": True,
+          "wait_for_subscribers": 2, "run_id": RUN}
+
+
+def _twin(tmp: Path) -> dict:
+    return {"run_id": RUN, "sample_rate_hz": 1024.0, "checkpoint_dir": str(tmp / "ckpt"), "dead_input_s": 10.0}
+
+
+def _run(domain: int, tmp: Path, rate: float, kill_at: float, down_s: float) -> dict:
+    col = RunListener(domain, ["table_motion", "string_pots", "platform_accel", "twin_block", "alarms"])
+    procs = Procs(domain, tmp)
+    try:
+        procs.start("twin", "twin", _twin(tmp))
+        assert wait_for(lambda: col.node.count_subscribers("/ris/table/motion") >= 1, 20)
+        assert col.wait_matched("twin_block")
+        procs.start("source", "table_source", {**SOURCE, "rate": rate, "twin_timeout_s": 30.0})
+        assert wait_for(lambda: col.last_t("twin_block") >= kill_at, 60), procs.log("twin")
+        procs.kill("twin", signal.SIGKILL)
+        t_killed = col.last_t("twin_block")
+        time.sleep(down_s)
+        t_restart_wall = time.monotonic()
+        procs.start("twin", "twin", _twin(tmp))
+        assert wait_for(lambda: col.end_markers("twin_block", RUN) >= 1, 90), procs.log("twin")
+        recover_s = None
+        assert procs.procs["source"].wait(30) == 0, procs.log("source")
+        rows = col.rows("twin_block", RUN)
+        after = rows[rows[:, 0] > t_killed]
+        recover_s = time.monotonic() - t_restart_wall
+        ref = reference(col, RUN)
+        st = [v for lv, _m, v in col.statuses("restart") if lv == 2]
+        rest = reference(col, RUN, t_from=float(st[-1]["uncertain_from"])) if st else ref
+        return {"rest": rest, "rows": rows, "ref": ref, "t_killed": t_killed, "restart": col.statuses("restart"),
+                "health": col.statuses("health"), "after": after, "recover_s": recover_s,
+                "cols": col.columns("twin_block"), "logs": procs.log("twin") + procs.log("source")}
+    finally:
+        procs.stop_all()
+        col.close()
+
+
+def test_rate_max_twin_restart_resumes_exactly_and_the_source_rewinds(tmp_path: Path) -> None:
+    """Issue 9 case 3: at rate max a twin killed and restarted 3 s later used to deadlock the pipeline
+    (no sample for > 60 s). Now the source waits (bounded), rewinds to the restarted twin's
+    checkpoint, and the run completes with the state of an uninterrupted twin, to round-off."""
+    r = _run(71, tmp_path, rate=0.0, kill_at=6.0, down_s=3.0)
+    a, b = by_stamp(r["rows"], r["ref"])
+    ns = 6 + 2 * 4
+    err = float(np.abs(a[:, 1:1 + ns] - b[:, 1:1 + ns]).max())
+    covered = a.shape[0] / b.shape[0]
+    print(f"rate max restart: state error {err:.3g}, stamps covered {covered:.4f}, restart {r['restart'][-1][:2]}")
+    assert covered == 1.0  # every sample of the run has a twin output row
+    assert err <= 1e-9  # resumed from the checkpoint: the same state as if never stopped
+    lv, msg, vals = r["restart"][-1]
+    assert lv == 1 and "resumed" in msg and "checkpoint" in msg, r["restart"]
+    assert vals.get("lost_s") == "0"
+
+
+def test_real_time_twin_restart_starts_from_the_measured_pose(tmp_path: Path) -> None:
+    """Issue 9 case 1: a twin killed 8 s into a real-time test and restarted used to start from rest,
+    silently (off by up to 301 mm). Now it starts from the string pots' pose and raises 'restart' ERROR
+    naming the stamp from which its predictions are uncertain; the figure is its state error."""
+    r = _run(72, tmp_path, rate=2.0, kill_at=8.0, down_s=2.0)
+    lv, msg, vals = r["restart"][-1]
+    assert lv == 2 and "measured platform pose" in msg, r["restart"]
+    t0 = float(vals["uncertain_from"])
+    lost = float(vals["lost_s"])
+    assert t0 > r["t_killed"] and lost > 1.0
+    a, b = by_stamp(r["after"], r["ref"])
+    du = np.hypot(a[:, 1] - b[:, 1], a[:, 2] - b[:, 2])
+    i0 = int(np.argmax(a[:, 0] > t0))
+    rest = r["rest"]  # what the old twin did: start again from rest at the same sample
+    c, d = by_stamp(rest, r["ref"])
+    du_rest = np.hypot(c[:, 1] - d[:, 1], c[:, 2] - d[:, 2])
+    print(f"real-time restart: lost {lost:.2f} s, first error {1e3 * du[i0]:.3f} mm, max |u| error after restart "
+          f"{1e3 * du.max():.1f} mm (from rest: {1e3 * du_rest.max():.1f} mm), theta {np.abs(a[:, 3] - b[:, 3]).max():.4f} rad")
+    print("theta max twin", np.abs(a[:, 3]).max(), "ref", np.abs(b[:, 3]).max(), "rest", np.abs(c[:, 3]).max(), "r max", np.abs(a[:, 7:15]).max(), np.abs(b[:, 7:15]).max())
+    assert du[i0] <= 2e-3  # the measured pose: string-pot noise 0.2 mm, LVDT 0.05 mm
+    assert du.max() <= 0.5 * du_rest.max()  # at most half the error of starting from rest
