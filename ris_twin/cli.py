@@ -161,9 +161,14 @@ def cmd_bag(args: argparse.Namespace) -> int:
         report = recover_bag(args.src, args.out)
         print(report.summary())
         return 0
+    from ris_twin.twin.run_status import read_run_status
+
     with open_bag(args.path, strict=False) as bag:
         for name, info in sorted(bag.topics().items()):
             print(f"{name:32s} {info.type:40s} {info.count:8d}")
+    st = read_run_status(args.path)
+    print(f"run status: {st.status} ({st.reason})" if st else
+          "run status: none (a bag from before the end-of-run marker, or its recorder was SIGKILLed)")
     return 0
 
 

@@ -24,6 +24,7 @@ from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
 from ris_twin import limits
 from ris_twin.errors import RisTwinError
+from ris_twin.io.dds import PROFILE_ENV
 from ris_twin.model import response
 from ris_twin.motion.synthetic import write_csv
 from ris_twin.twin.test_info import platform_dict
@@ -187,12 +188,6 @@ class _Stop:
             signal.signal(s, h)
 
 
-def _how(child: Child) -> str:
-    """How a child ended ('twin killed by signal SIGKILL', 'exited with code 1')."""
-    describe = getattr(child, "describe", None)
-    return describe() if callable(describe) else f"exit code {child.poll()}"
-
-
 def _init_free_domain(env: dict[str, str], echo: Any, run_id: str) -> tuple[Context, RunnerNode, SingleThreadedExecutor]:
     """A runner node on a domain where no other run is live: the user's ROS_DOMAIN_ID (refused when
     busy) or, when none was set, a free one of 100-199 (said which).
@@ -233,13 +228,13 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_i
                    ) -> tuple[int, RunnerNode | None]:
     env = live_env()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ[PROFILE_ENV] = env[PROFILE_ENV]  # this process' own participant on loopback too
     ctx, runner, exe = _init_free_domain(env, echo, run_id)
     stop = _Stop()
     files = {k: write_params(tmp / f"{k}.yaml", k, v) for k, v in nodes.items()}
     mod = {"table_source": "table_source", "twin": "twin", "ris_recorder": "recorder"}
-    names = {"table_source": "table source", "twin": "twin", "ris_recorder": "recorder"}
     kids: dict[str, Child] = {}
-    code, status, reason = 0, "completed", ""
+    code, status, reason = 0, "completed", "the table source finished and the twin processed every sample"
     try:
         for key in ("ris_recorder", "twin"):
             kids[key] = Child(mod[key], files[key], tmp / f"{key}.log", env)
@@ -270,11 +265,11 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_i
             echo("live: interrupted, stopping the nodes")
             code, status, reason = 130, "interrupted", "ris-twin live stopped by a signal (Ctrl-C or SIGTERM)"
         elif dead is not None:
-            how = _how(kids[dead])
-            echo(f"live: the {names[dead]} died ({how}); its log:\n{kids[dead].tail()}")
-            code, status, reason = 1, "failed", f"the {names[dead]} died ({how})"
+            how = kids[dead].describe()
+            echo(f"live: {how} during the run; its log:\n{kids[dead].tail()}")
+            code, status, reason = 1, "failed", f"{how} during the run"
         elif src_code:
-            how = _how(kids["table_source"])
+            how = kids["table_source"].describe()
             echo(f"live: the table source failed ({how}):\n{kids['table_source'].tail()}")
             code, status, reason = 1, "failed", f"the table source failed ({how})"
         elif not runner.ended:
@@ -305,6 +300,7 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: 
 
     env = live_env()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ[PROFILE_ENV] = env[PROFILE_ENV]  # this process' own participant on loopback too
     ctx, runner, probe_exe = _init_free_domain(env, echo, run_id)
     probe_exe.shutdown()
     runner.destroy_node()
@@ -314,7 +310,7 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: 
     rclpy.init(args=argv, domain_id=int(env["ROS_DOMAIN_ID"]))
     exe = MultiThreadedExecutor(num_threads=4)
     made: list[Any] = []
-    code, status, reason = 0, "completed", ""
+    code, status, reason = 0, "completed", "the table source finished and the twin processed every sample"
     try:
         runner = RunnerNode(echo, run_id)
         recorder, twin = Recorder(), TwinNode()
