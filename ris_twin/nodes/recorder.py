@@ -6,10 +6,14 @@ Parameters: ``output`` (bag directory, or a path ending in .mcap), ``topics`` (c
 names; empty = all), ``split_size_mb`` and ``split_duration_s`` (0 = no split), ``queue_depth``.
 When /ris/run_status is recorded and no final status came, the recorder writes one on close
 (``completed``, ``interrupted`` or ``failed`` with the reason; see ris_twin.twin.run_status).
+With ``run_id`` set it records only that run: blocks of another run (the run id of their first
+layout label, read from the raw bytes) and another run's test_info/ready/status are dropped, counted
+and named in one warning per run and topic. The 50-Hz state topics carry no run id and are kept.
 """
 from __future__ import annotations
 
 import importlib
+import sys
 import time
 from dataclasses import dataclass
 from functools import partial
@@ -19,8 +23,10 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ris_twin.errors import one_line
 from ris_twin.io import BagWriter, TopicSpec, load_contract
 from ris_twin.nodes._watchdog import install_parent_watchdog
+from ris_twin.twin.run_identity import RunFilter
 from ris_twin.twin.run_status import RunTracker
 from ris_twin.twin.supervision import ParentGone, StopSignals, stop_reason
 
@@ -70,8 +76,11 @@ class Recorder(Node):
             split_duration_s=float(self.declare_parameter("split_duration_s", 0.0).value),
             queue_depth=int(self.declare_parameter("queue_depth", 1000).value),
         )
+        self.run_id = str(self.declare_parameter("run_id", "").value)
         contract = load_contract()
         self.specs = contract.select([t for t in self.config.topics if t])
+        self.filter = RunFilter(self.run_id, {s.name for s in self.specs if s.block},
+                                {contract.topic(k).name for k in ("test_info", "twin_ready", "run_status")})
         cfg = self.config
         self.writer = BagWriter(
             cfg.output,
@@ -99,9 +108,10 @@ class Recorder(Node):
         self.stop.busy = True  # a SIGINT now is taken after the write, not in the middle of it
         try:
             for _ in range(10001):
-                write(topic, data, time.time_ns())
-                if observe is not None:
-                    observe(topic, data)
+                if not self.run_id or self._ours(topic, data):
+                    write(topic, data, time.time_ns())
+                    if observe is not None:
+                        observe(topic, data)
                 with sub.handle:
                     got = sub.handle.take_message(sub.msg_type, True)
                 if got is None:
@@ -109,6 +119,13 @@ class Recorder(Node):
                 data = got[0]
         finally:
             self.stop.end_busy()
+
+    def _ours(self, topic: str, data: bytes) -> bool:
+        ours, first = self.filter.take(topic, data)
+        if first is not None:
+            self.get_logger().warning(f"not recording {topic} of another run ({first[:8] or 'no run id'}): this bag "
+                                      f"is run {self.run_id[:8]}'s")
+        return ours
 
     def close(self, stopped_by: str | None = None, *, failed: bool = False) -> None:
         """Write the run status if none was recorded, finish the bag and log what was recorded."""
@@ -119,15 +136,17 @@ class Recorder(Node):
             self.get_logger().info(f"run status {final.status}: {final.reason}")
         self.writer.close()
         counts = ", ".join(f"{k}: {v}" for k, v in self.writer.counts.items())
+        if self.filter.dropped:
+            self.get_logger().warning(f"foreign messages not recorded: {self.filter.summary()}")
         self.get_logger().info(f"recorded {sum(self.writer.counts.values())} messages into {self.config.output} ({counts})")
 
 
-def main(args: list[str] | None = None) -> None:
+def main(args: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM or its parent's death; the bag is always closed with
     a run status."""
     stop = StopSignals().install()  # before rclpy.init, whose handlers chain to it
     rclpy.init(args=args)
-    node, why, failed = None, None, False
+    node, why, failed, code = None, None, False, 0
     try:
         node = Recorder(stop)
         rclpy.spin(node)
@@ -136,15 +155,17 @@ def main(args: list[str] | None = None) -> None:
     except ParentGone as exc:
         why = f"recorder stopped: {exc.reason}"
         raise
-    except Exception as exc:
-        why, failed = f"recorder failed: {type(exc).__name__}: {exc}", True
-        raise
+    except Exception as exc:  # noqa: BLE001 - one line and exit 1, never a traceback
+        why, failed = f"recorder failed: {one_line(exc)}", True
+        rclpy.logging.get_logger("ris_recorder").fatal(why)
+        code = 1
     finally:
         if node is not None:
             node.close(why, failed=failed)
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -25,7 +25,7 @@ import uuid
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["READY_KIND", "Ready", "describe_origin", "new_id", "origin_fields", "parse_ready", "ready_json"]
+__all__ = ["READY_KIND", "Ready", "RunFilter", "describe_origin", "new_id", "origin_fields", "parse_ready", "ready_json"]
 
 READY_KIND = "ris_twin/twin_ready"
 
@@ -97,3 +97,43 @@ def parse_ready(text: str) -> Ready | None:
         return Ready(str(doc.get("run_id", "")), str(doc["instance"]), resume, int(doc.get("n_cabinets", 0)), origin)
     except (KeyError, TypeError, ValueError):
         return None
+
+
+class RunFilter:
+    """Which raw (CDR) messages belong to one run, for the recorder: blocks by the run id of their
+    first layout label, std_msgs/String JSON (test_info, ready, run status) by their ``run_id``;
+    other topics carry no run id and pass. An empty ``run_id`` passes everything.
+
+    Args:
+        run_id: the run to keep.
+        block_topics: names of the sample-block topics.
+        json_topics: names of the JSON String topics that name a run.
+    """
+
+    def __init__(self, run_id: str, block_topics: set[str], json_topics: set[str]) -> None:
+        self.run_id, self.block_topics, self.json_topics = run_id, block_topics, json_topics
+        self.dropped: dict[tuple[str, str], int] = {}
+
+    def take(self, topic: str, raw: bytes) -> tuple[bool, str | None]:
+        """(keep it, the foreign run id when this is the first message dropped of it on ``topic``)."""
+        if not self.run_id:
+            return True, None
+        if topic in self.block_topics:
+            from ris_twin.io import raw_block_run
+
+            run = raw_block_run(raw)
+        elif topic in self.json_topics:
+            from ris_twin.twin.run_status import json_run
+
+            run = json_run(raw)
+        else:
+            return True, None
+        if run == self.run_id:
+            return True, None
+        n = self.dropped.get((topic, run), 0)
+        self.dropped[(topic, run)] = n + 1
+        return False, run if n == 0 else None
+
+    def summary(self) -> str:
+        """'topic of run abcd1234: n, ...' of what was dropped."""
+        return ", ".join(f"{t} of run {r[:8] or '-'}: {n}" for (t, r), n in sorted(self.dropped.items()))

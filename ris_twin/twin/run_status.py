@@ -27,7 +27,7 @@ from ris_twin.twin.errors import TwinError
 from ris_twin.twin.recorded import _block_head
 from ris_twin.twin.test_info import info_doc
 
-__all__ = ["FINAL_STATUSES", "KIND", "STATUSES", "RunStatus", "RunTracker", "parse_status", "read_run_status"]
+__all__ = ["FINAL_STATUSES", "KIND", "STATUSES", "RunStatus", "RunTracker", "json_run", "parse_status", "read_run_status"]
 
 log = logging.getLogger(__name__)
 
@@ -116,6 +116,19 @@ def _string_data(raw: bytes) -> str | None:
     if n < 1 or 8 + n > len(raw):
         return None
     return raw[8:8 + n - 1].decode("utf-8", errors="replace")
+
+
+def json_run(raw: bytes) -> str:
+    """The ``run_id`` of a std_msgs/String JSON message (test_info, ready, run status) from its CDR
+    bytes; ``""`` when it has none or is not such a message."""
+    text = _string_data(raw)
+    if text is None:
+        return ""
+    try:
+        doc = json.loads(text)
+    except ValueError:
+        return ""
+    return str(doc.get("run_id") or "") if isinstance(doc, dict) else ""
 
 
 class RunTracker:
