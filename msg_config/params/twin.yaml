@@ -18,6 +18,6 @@ twin:
     clear_after_s: 0.5    # an alarm clears after staying below for this long (s)  [0, 3600]
     measured_spike_g: 0.6    # measured platform acceleration spike = impact (g)  [0.01, 1000]
     run_id: ""    # serve only this run (the run_id of /ris/test_info); empty = the run announced there
-    checkpoint_dir: ""    # folder of the state checkpoints a restarted twin resumes from; empty = $XDG_STATE_HOME/ris_twin/checkpoints, 'off' = none
+    checkpoint_dir: ""    # folder of the state checkpoints a restarted twin resumes from; empty = $XDG_STATE_HOME/ris_twin/checkpoints, 'none' = no checkpoints
     start_timeout_s: 5.0    # no sample this long after the run was announced raises 'no input since start' (s, wall time)  [0.1, 3600]
     info_wait_s: 2.0    # blocks of a run wait this long for its /ris/test_info (s, wall time)  [0, 60]

@@ -80,7 +80,7 @@ TWIN_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("run_id", "", "serve only this run (the run_id of /ris/test_info); empty = the run announced "
               "there", read_only=True),
     ParamSpec("checkpoint_dir", "", "folder of the state checkpoints a restarted twin resumes from; empty = "
-              "$XDG_STATE_HOME/ris_twin/checkpoints, 'off' = none", read_only=True),
+              "$XDG_STATE_HOME/ris_twin/checkpoints, 'none' = no checkpoints", read_only=True),
     ParamSpec("start_timeout_s", 5.0, "no sample this long after the run was announced raises 'no input since "
               "start' (s, wall time)", 0.1, 3600.0),
     ParamSpec("info_wait_s", 2.0, "blocks of a run wait this long for its /ris/test_info (s, wall time)", 0.0, 60.0,
@@ -216,7 +216,7 @@ class TwinNodeConfig(_Common):
         """The twin session's SessionConfig."""
         from ris_twin.twin.session import SessionConfig
 
-        ck = None if self.checkpoint_dir.strip().lower() == "off" else self.checkpoint_dir
+        ck = None if self.checkpoint_dir.strip().lower() == "none" else self.checkpoint_dir
         return SessionConfig(platform=self.platform, direction_deg=self.direction_deg,
                              sample_rate_hz=self.sample_rate_hz, alarms=self.alarm_config(),
                              from_test_info=self.from_test_info, dead_input_s=self.dead_input_s,
