@@ -425,12 +425,13 @@ class TwinCore:
             return
         origin = describe_origin(self._foreign_docs.get(run))
         pubs = self._describe(topic)
+        seen = "; ".join(f"{f'run {r[:8]}' if r else 'no run id'} on {tp}" for (r, tp) in self._foreign)
         who = f"run {run[:8]}" if run else "a publisher of no run"
         msg = (f"foreign publisher on {topic}: {who} (this twin serves run {self.run_id[:8] or '-'}); "
                f"{what or 'its messages are dropped'}" + (f"; its source: {origin}" if origin else "")
-               + (f"; publishers on the topic: {pubs}" if pubs else ""))
+               + (f"; publishers on the topic: {pubs}" if pubs else "") + f"; foreign so far: {seen}")
         self._event("foreign_run", ERROR, msg, {"foreign_run_id": run, "topic": topic, "publishers": pubs,
-                                                "origin": origin})
+                                                "origin": origin, "foreign": seen})
         _log.error(msg)
 
     def _end_segment(self, why: str) -> list[OutputBlock | _EndOfRun]:
@@ -491,7 +492,7 @@ class TwinCore:
                 f"the twin joined run {self.run_id[:8]} late: {lost:.3f} s after its start at t = {since:.6f} s")
         if block.string_pots is not None and eng.cfg.layout is not None:
             dev = None if ck is None else ck.state[6:] - eng.midway_balls(ck.state)
-            self._pose = ([], what, lost, dev)  # POSE_WINDOW_S of measured poses first: see _pose_start
+            self._pose = ([], what, since, dev)  # POSE_WINDOW_S of measured poses first: see _pose_start
             return self._pose_start(block)
         self._event("restart", ERROR, f"{what}; no measured pose (no string pots): started from rest at t = {t1:.6f} s: "
                                       f"predictions invalid from t = {t1:.6f} s until the platform is at rest",
@@ -501,7 +502,7 @@ class TwinCore:
     def _pose_start(self, block: InputBlock) -> InputBlock:
         """Collect POSE_WINDOW_S of measured poses, then start at the window's last sample."""
         assert self._pose is not None  # noqa: S101
-        blocks, what, lost, dev = self._pose
+        blocks, what, since, dev = self._pose
         blocks.append(block)
         n = sum(b.t.shape[0] for b in blocks)
         if n * (1.0 / self._rate) < POSE_WINDOW_S:
@@ -511,6 +512,7 @@ class TwinCore:
         start = self.engine.state_from_pose(win, dev)
         if start is None:
             t1 = float(win.t[0])
+            lost = t1 - since
             self._event("restart", ERROR, f"{what}; the measured pose could not be solved: started from rest at "
                                           f"t = {t1:.6f} s: predictions invalid until the platform is at rest",
                         {"uncertain_from": repr(t1), "lost_s": f"{lost:.6f}", "start": "rest"}, stamp=t1)
@@ -520,7 +522,7 @@ class TwinCore:
         self._event("restart", ERROR, f"{what}; state re-initialised from the measured platform pose (string pots, "
                                       f"{n} samples) at t = {t0:.6f} s, balls {'midway' if dev is None else 'at the checkpoint offsets'}: "
                                       f"predictions uncertain from "
-                                      f"t = {t0:.6f} s", {"uncertain_from": repr(t0), "lost_s": f"{lost + n / self._rate:.6f}",
+                                      f"t = {t0:.6f} s", {"uncertain_from": repr(t0), "lost_s": f"{t0 - since:.6f}",
                                                           "start": "measured_pose"}, stamp=t0)
         return _tail(win, win.t > t0)
 
