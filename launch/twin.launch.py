@@ -1,9 +1,12 @@
-"""ros2 launch ris_twin twin.launch.py [bag:=PATH] [rate:=1.0] [output:=DIR]: table source, twin, recorder.
+"""ros2 launch ris_twin twin.launch.py [bag:=PATH] [rate:=1.0] [output:=DIR] [run_id:=ID]: table source, twin, recorder.
 
 Parameters come from share/ris_twin/msg_config/params/{table_source,twin}.yaml; ``bag`` switches the
-source from simulation to replay, ``rate`` sets its speed (0 = as fast as the twin keeps up).
+source from simulation to replay, ``rate`` sets its speed (0 = as fast as the twin keeps up). The
+three nodes share one run id (default: a new UUID per launch), so they ignore any other run on the
+domain; the source waits for the twin's readiness before its first sample.
 """
 import os
+import uuid
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
@@ -18,16 +21,19 @@ def generate_launch_description():
     share = get_package_share_directory("ris_twin")
     params = os.path.join(share, "msg_config", "params")
     bag, rate, output = LaunchConfiguration("bag"), LaunchConfiguration("rate"), LaunchConfiguration("output")
+    run = LaunchConfiguration("run_id")
     return LaunchDescription([
         DeclareLaunchArgument("bag", default_value="", description="MCAP bag to replay (empty: simulate)"),
         DeclareLaunchArgument("rate", default_value="1.0", description="speed factor; 0 = as fast as possible"),
         DeclareLaunchArgument("output", default_value="ris_bag", description="recorder output (dir or .mcap)"),
+        DeclareLaunchArgument("run_id", default_value="r" + uuid.uuid4().hex, description="the run's id (default: new)"),
         Node(package="ris_twin", executable="recorder", name="ris_recorder", output="screen",
-             parameters=[{"output": output}]),
+             parameters=[{"output": output, "run_id": ParameterValue(run, value_type=str)}]),
         Node(package="ris_twin", executable="twin", name="twin", output="screen",
-             parameters=[os.path.join(params, "twin.yaml")]),
+             parameters=[os.path.join(params, "twin.yaml"), {"run_id": ParameterValue(run, value_type=str)}]),
         Node(package="ris_twin", executable="table_source", name="table_source", output="screen",
              parameters=[os.path.join(params, "table_source.yaml"),
                          {"bag": bag, "rate": ParameterValue(rate, value_type=float),
-                          "wait_for_subscribers": 2}]),
+                          "wait_for_subscribers": 2, "wait_for_twin": True,
+                          "run_id": ParameterValue(run, value_type=str)}]),
     ])

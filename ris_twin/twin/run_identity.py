@@ -31,8 +31,9 @@ READY_KIND = "ris_twin/twin_ready"
 
 
 def new_id() -> str:
-    """A new run or instance id (32 hex digits)."""
-    return uuid.uuid4().hex
+    """A new run or instance id: 'r' + 32 hex digits (a UUID). The letter first keeps it a string
+    wherever a parameter is parsed as YAML (a hex UUID can read as a number: '12e4...')."""
+    return "r" + uuid.uuid4().hex
 
 
 def origin_fields(node: str, instance: str) -> dict[str, Any]:
