@@ -24,7 +24,7 @@ _PR_SET_PDEATHSIG = 1
 
 
 def live_env(*, dds_mode: str = "loopback", dds_folder: Path | None = None) -> dict[str, str]:
-    """The children's environment: ROS_DOMAIN_ID kept from ours (else a random one in 100-199),
+    """The children's environment: ROS_DOMAIN_ID kept from ours (else a random one in 215-232),
     discovery on this host only, and the DDS transport profile of ``dds_mode`` (see ris_twin.io.dds;
     default loopback: UDP on 127.0.0.1 and shared memory; the XML is written to ``dds_folder``,
     default ~/.cache/ris_twin/dds). ``any`` drops an inherited profile (Fast DDS defaults).
@@ -33,7 +33,7 @@ def live_env(*, dds_mode: str = "loopback", dds_folder: Path | None = None) -> d
         DdsModeError: a bad ``dds_mode``.
     """
     env = dict(os.environ)
-    env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(100, 199)))
+    env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(215, 232)))  # clear of ephemeral ports
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop(PROFILE_ENV, None)
     env.update(transport_env(dds_mode, dds_folder))

@@ -23,8 +23,12 @@ from ris_twin.twin.run_status import RunStatus
 __all__ = ["RunnerNode", "probe_domain"]
 
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
-PROBE_S = 1.0
-"""How long the runner listens to the domain for another run before it starts its own (s)."""
+PROBE_S = 3.0
+"""How long the runner listens at most for another run on the domain before it starts its own (s):
+Fast DDS re-announces a participant every 3 s, and in 6 of 33 probes of a busy domain the first
+publisher was seen only after 1 s (up to 2.4 s); it returns as soon as one is seen."""
+NAME_WAIT_S = 2.0
+"""Then how long it waits for that run's latched test_info/ready to name it (s)."""
 
 
 class RunnerNode(Node):
@@ -118,14 +122,14 @@ def probe_domain(runner: RunnerNode, exe: SingleThreadedExecutor, seconds: float
     """
     names = [runner.contract.topic(k).name for k in ("test_info", "table_motion", "twin_block", "twin_ready")]
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    busy: list[str] = []
+    while not busy and time.monotonic() < end:
         exe.spin_once(timeout_sec=0.05)
-    busy = [n for n in names if runner.count_publishers(n) > 0]
+        busy = [n for n in names if runner.count_publishers(n) > 0]
     if not busy:
         return None
-    for _ in range(10):  # the latched test_info/ready of the other run, if it has one
-        if runner.infos or runner.readies:
-            break
+    end = time.monotonic() + NAME_WAIT_S  # by time: spin_once returns after any callback (the other run's blocks)
+    while not (runner.infos or runner.readies) and time.monotonic() < end:
         exe.spin_once(timeout_sec=0.05)
     runs = [f"run {rid[:8] or '(no id)'} of {describe_origin(doc) or 'an unknown source'}, status "
             f"{doc.get('status', '?')}" for rid, doc in runner.infos.items()]

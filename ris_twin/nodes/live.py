@@ -7,6 +7,7 @@ summary at the end, and leaves ``OUT/<run>.mcap`` with the inputs and every twin
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import re
@@ -27,7 +28,7 @@ from ris_twin.errors import RisTwinError
 from ris_twin.io.dds import PROFILE_ENV
 from ris_twin.model import response
 from ris_twin.motion.synthetic import write_csv
-from ris_twin.twin.test_info import platform_dict
+from ris_twin.twin.test_info import parse_info, platform_dict
 from ris_twin.nodes._procs import Child, live_env, write_params
 from ris_twin.nodes._record import absolute_spec, direction_text, spec_base
 from ris_twin.nodes._runner import RunnerNode, probe_domain
@@ -119,6 +120,10 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
 def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -> None:
     from ris_twin.io import open_bag
 
+    doc = runner.infos.get(runner.run_id)
+    info = parse_info(json.dumps(doc)) if doc else None
+    if info is not None:  # the platform the twin used (a replay: the bag's, not the command line's)
+        params = info[0]
     cols, rows = runner.table()
     if rows.shape[0]:
         ns = params.n_states
@@ -190,7 +195,8 @@ class _Stop:
 
 def _init_free_domain(env: dict[str, str], echo: Any, run_id: str) -> tuple[Context, RunnerNode, SingleThreadedExecutor]:
     """A runner node on a domain where no other run is live: the user's ROS_DOMAIN_ID (refused when
-    busy) or, when none was set, a free one of 100-199 (said which).
+    busy) or, when none was set, a free one of 215-232 (said which): with 7400 + 250 d as the base
+    port those domains stay clear of Linux's ephemeral ports (32768-60999), as do 0-101.
 
     Raises:
         LiveError: the user's domain has another live run on it (names it), or no free domain found.
@@ -220,7 +226,7 @@ def _init_free_domain(env: dict[str, str], echo: Any, run_id: str) -> tuple[Cont
             raise LiveError("ROS_DOMAIN_ID", domain, f"another run is live on this domain ({other}); stop it, or "
                             "choose a free domain (unset ROS_DOMAIN_ID and ris-twin live picks one)")
         tried.append(domain)
-        domain = random.SystemRandom().randint(100, 199)  # noqa: S311 - not a secret
+        domain = random.SystemRandom().randint(215, 232)  # noqa: S311 - ports clear of Linux's ephemeral range
     raise LiveError("ROS_DOMAIN_ID", tried, "every domain tried has another live run")
 
 

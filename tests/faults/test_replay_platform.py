@@ -99,8 +99,6 @@ def test_every_replay_of_an_n2_bag_is_twinned_with_n2(replays: Replays) -> None:
     assert n2 == REPLAYS
 
 
-@pytest.mark.xfail(strict=True, reason="live's summary of a replay uses the command line's platform (N = 1), "
-                   "not the bag's: d_max 0.1341 m instead of 0.1342 m (ris_twin/nodes/live.py _summary)")
 def test_the_replay_summary_is_the_recorded_summary(replays: Replays) -> None:
     """The twin output is bit-identical, so the summary line must be too."""
     rec = SUMMARY.search(replays.recorded)
