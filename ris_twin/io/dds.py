@@ -29,6 +29,10 @@ from ris_twin.io.errors import IoError
 __all__ = ["MODES", "PROFILE_ENV", "DdsModeError", "cache_dir", "parse_mode", "profile_xml", "transport_env"]
 
 PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
+HEARTBEAT_NS = 100_000_000
+"""Writers' heartbeat period (ns). Fast DDS' default 3 s is when a reliable writer learns what its
+readers have: the table source's end-of-run wait for acknowledgements took 1.5-2 s (its 2-s limit)
+with it, 0.07 s with 0.1 s. On loopback the extra heartbeats cost nothing measurable."""
 MODES = ("loopback", "subnet:<IPv4 address of this host>", "any")
 LOOPBACK = "127.0.0.1"
 MAX_INITIAL_PEERS_RANGE = 32  # participants probed per peer address (rmw_fastrtps uses 32 for LOCALHOST)
@@ -125,6 +129,11 @@ def profile_xml(mode: str = "loopback") -> str:
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>
   </participant>
+  <data_writer profile_name="ris_twin_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>{HEARTBEAT_NS}</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
 """
 
