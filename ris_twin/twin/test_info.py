@@ -38,14 +38,7 @@ def info_json(params: PlatformParams, *, direction_deg: float, sample_rate_hz: f
 
 def with_status(text: str, status: str) -> str:
     """The same test_info with ``status`` set (unparseable text is returned unchanged)."""
-    try:
-        doc = json.loads(text)
-    except ValueError:
-        return text
-    if not isinstance(doc, dict):
-        return text
-    doc["status"] = status
-    return json.dumps(doc, sort_keys=True)
+    return with_fields(text, status=status)
 
 
 def with_fields(text: str, **fields: Any) -> str:
