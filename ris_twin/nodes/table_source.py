@@ -46,7 +46,7 @@ class TableSource(Node):
         self.pubs = {k: self.create_publisher(Float64MultiArray, c.topic(k).name, qos_profile(c.topic(k)))
                      for k in self.feed.keys}
         self.info_pub = self.create_publisher(String, c.topic("test_info").name, qos_profile(c.topic("test_info")))
-        self._set_status("starting")
+        self._set_status("starting", rate=self.cfg.rate)
         self.clock_pub = (self.create_publisher(Clock, c.topic("clock").name, qos_profile(c.topic("clock")))
                           if self.cfg.publish_clock else None)
         tw, rd = c.topic("twin_block"), c.topic("twin_ready")
@@ -75,7 +75,7 @@ class TableSource(Node):
             self._anchor = None
             self.get_logger().info("paused" if cfg.paused else f"running at rate {cfg.rate or 'max'}")
             if self._started:
-                self._set_status("paused" if cfg.paused else "running")
+                self._set_status("paused" if cfg.paused else "running", rate=cfg.rate)
         self.cfg = cfg
 
     def _on_twin(self, msg: Float64MultiArray) -> None:

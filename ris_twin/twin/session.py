@@ -23,6 +23,7 @@ It never raises on input.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -63,6 +64,9 @@ SESSION_KINDS = ("restart", "foreign_run")
 
 FOREIGN_CLEAR_S = 5.0
 """foreign_run clears after this long without a foreign message (wall time, s)."""
+
+STALL_S = 1.0
+"""At rate max an overrun is a block that took this long (s)."""
 
 POSE_WINDOW_S = 0.2
 """A restart from the measured pose fits this much of it first (s): see TwinEngine.state_from_pose
@@ -251,6 +255,8 @@ class TwinCore:
         if self.n_samples or (old is not None and old.get("instance") == doc.get("instance")):
             return  # a status update of the run being twinned (running, paused, finished)
         info = parse_info(text) if self.cfg.from_test_info else None
+        if self._engine is not None and self._engine.cfg.alarms != self._alarms():
+            self._engine = None  # rate max: the overrun rule of the run
         if info is not None and info != (self._platform, self._direction, self._rate):
             self._platform, self._direction, self._rate = info
             self._engine = None
@@ -376,11 +382,20 @@ class TwinCore:
     def _active(self) -> bool:
         return self.n_samples > 0 and not self.ended
 
+    def _alarms(self) -> AlarmConfig:
+        """The run's alarm config: at rate max (test_info ``rate`` 0) nothing is paced by real time, so an
+        overrun is a stall of STALL_S, not a block over the 20-ms latency budget (which CPU sharing
+        between the three processes breaks at rate max without the twin falling behind anything)."""
+        rate = (self.run_doc or {}).get("rate")
+        if isinstance(rate, (int, float)) and rate == 0:
+            return dataclasses.replace(self.cfg.alarms, overrun_min_s=max(self.cfg.alarms.overrun_min_s, STALL_S))
+        return self.cfg.alarms
+
     def _build(self) -> None:
         if self._engine is None:
             layout = default_layout(self._platform, self._direction)
             tc = TwinConfig(params=self._platform, sample_dt=1.0 / self._rate, direction_deg=self._direction,
-                            alarms=self.cfg.alarms, layout=layout)
+                            alarms=self._alarms(), layout=layout)
             self._engine = TwinEngine(tc)
         if self.run_doc is not None or not self.run_id:
             self._ready = Ready(self.run_id, self.instance, self._resume_t(), self._platform.n_cabinets, self.origin)

@@ -204,3 +204,12 @@ def test_checkpoint_roundtrip_and_damage(tmp_path: Path) -> None:
     (tmp_path / f"{RUN}.json").write_text(json.dumps({"kind": "ris_twin/twin_checkpoint", "t": "x"}))
     with pytest.raises(TwinError, match="needs run_id"):
         load_checkpoint(tmp_path, RUN, 8)
+
+
+def test_at_rate_max_an_overrun_is_a_stall_not_the_latency_budget(test_run) -> None:  # type: ignore[no-untyped-def]
+    core, _ = _core()
+    core.test_info(_info(test_run.params, rate=1.0))
+    assert core.engine.cfg.alarms.overrun_min_s == AlarmConfig().overrun_min_s  # 20 ms: real time
+    fast, _ = _core()
+    fast.test_info(_info(test_run.params, rate=0.0))
+    assert fast.engine.cfg.alarms.overrun_min_s == 1.0
