@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
-__all__ = ["COLUMNS", "InputAligner", "StreamError"]
+__all__ = ["COLUMNS", "InputAligner", "StreamError", "concat_blocks", "select_rows"]
 
 COLUMNS = {
     "table_motion": ("t", "d_x", "d_y", "a_x", "a_y"),
@@ -90,3 +90,23 @@ class InputAligner:
         if part.shape[0] != t.shape[0] or not np.array_equal(part[:, 0], t):
             return None
         return part[:, 1:]
+
+
+def select_rows(block: InputBlock, keep: NDArray[np.bool_]) -> InputBlock:
+    """The rows of ``block`` where ``keep`` (k,) is true, every stream alike."""
+    def cut(a: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
+        return None if a is None else a[keep]
+
+    return InputBlock(t=block.t[keep], d=block.d[keep], a=block.a[keep], string_pots=cut(block.string_pots),
+                      platform_accel=cut(block.platform_accel))
+
+
+def concat_blocks(blocks: Sequence[InputBlock]) -> InputBlock:
+    """Consecutive blocks as one; a sensor stream missing from any of them is missing from the result."""
+    def cat(name: str) -> NDArray[np.float64] | None:
+        parts = [getattr(b, name) for b in blocks]
+        return None if any(p is None for p in parts) else np.concatenate(parts)
+
+    return InputBlock(t=np.concatenate([b.t for b in blocks]), d=np.vstack([b.d for b in blocks]),
+                      a=np.vstack([b.a for b in blocks]), string_pots=cat("string_pots"),
+                      platform_accel=cat("platform_accel"))

@@ -10,12 +10,10 @@ what only a long-running twin sees (docs/twin.md, "Faults"):
   test_info was late: blocks of a run whose test_info has not arrived wait ``info_wait_s`` (then the
   node's parameters are used, with a WARN that says so). :meth:`TwinCore.ready` is the handshake the
   node announces once the engine for the run is built.
-* **Restarts.** The first sample a twin instance sees of a run decides how it starts: from its
-  checkpoint when that is contiguous (no sample lost: ``restart`` WARN), from the measured platform
-  pose (string pots) when samples were missed (``restart`` ERROR, predictions uncertain from that
-  stamp), from rest when there is no pose (``restart`` ERROR). A stream whose time goes back by more
-  than ``time_restart_s`` (a restarted source) or a new source instance ends the run segment cleanly
-  (end marker, summary line) and starts a new one from rest.
+* **Restarts.** The first block a twin instance sees of a run decides how it starts: from its
+  checkpoint, the measured pose or rest (:mod:`ris_twin.twin.restart`), always with a ``restart``
+  alarm. A stream whose time goes back by more than ``time_restart_s`` (a restarted source) or a new
+  source instance ends the run segment cleanly (end marker, summary line) and starts a new one from rest.
 * **Liveness.** "no input since start" when the run's source announced the test but never delivers;
   "no input for X s" from the first sample on (wall time); not while the source says it is paused.
 
@@ -35,11 +33,12 @@ import numpy as np
 
 from ris_twin.errors import RisTwinError
 from ris_twin.model import bearing_positions
-from ris_twin.twin.align import InputAligner, StreamError
+from ris_twin.twin.align import InputAligner, StreamError, select_rows
 from ris_twin.twin.blocks import ERROR, OK, WARN, AlarmEvent, InputBlock
 from ris_twin.twin.checkpoint import Checkpoint, checkpoint_dir, load_checkpoint, save_checkpoint
 from ris_twin.twin.config import AlarmConfig, TwinConfig
 from ris_twin.twin.engine import TwinEngine
+from ris_twin.twin.restart import StartPlan
 from ris_twin.twin.run_identity import Ready, describe_origin, new_id, origin_fields
 from ris_twin.twin.synthetic import default_layout
 from ris_twin.twin.test_info import info_doc, parse_info
@@ -67,10 +66,6 @@ FOREIGN_CLEAR_S = 5.0
 
 STALL_S = 1.0
 """At rate max an overrun is a block that took this long (s)."""
-
-POSE_WINDOW_S = 0.2
-"""A restart from the measured pose fits this much of it first (s): see TwinEngine.state_from_pose
-(0.1-0.2 s: rates within 1-11 mm/s on the VERTEQ-II-like record with lab noise; 0.4 s: 12-60 mm/s)."""
 
 MAX_HELD = 2000
 """Blocks held while a run's test_info is awaited (about 10 s of three 4096-Hz streams)."""
@@ -122,24 +117,6 @@ def _ok(kind: str) -> AlarmEvent:
     return AlarmEvent(kind, OK, math.nan, "OK", {})
 
 
-def _concat(blocks: list[InputBlock]) -> InputBlock:
-    def cat(name: str) -> NDArray[np.float64] | None:
-        parts = [getattr(b, name) for b in blocks]
-        return None if any(p is None for p in parts) else np.concatenate(parts)
-
-    return InputBlock(t=np.concatenate([b.t for b in blocks]), d=np.vstack([b.d for b in blocks]),
-                      a=np.vstack([b.a for b in blocks]), string_pots=cat("string_pots"),
-                      platform_accel=cat("platform_accel"))
-
-
-def _tail(block: InputBlock, keep: NDArray[np.bool_]) -> InputBlock:
-    def cut(a: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
-        return None if a is None else a[keep]
-
-    return InputBlock(t=block.t[keep], d=block.d[keep], a=block.a[keep], string_pots=cut(block.string_pots),
-                      platform_accel=cut(block.platform_accel))
-
-
 class TwinCore:
     """Feeds one run's aligned blocks to a TwinEngine and keeps what the node publishes.
 
@@ -177,7 +154,6 @@ class TwinCore:
         self.paused = False
         self.logs: list[str] = []
         self._first = True
-        self._resume_floor = -math.inf
         self._announced_wall = math.nan
         self._held: list[tuple[str, tuple[str, ...], NDArray[np.float64]]] = []
         self._held_since = math.nan
@@ -267,7 +243,7 @@ class TwinCore:
         self._release_held()
 
     _pending_end: str | None = None
-    _pose: tuple[list[InputBlock], str, float, NDArray[np.float64] | None] | None = None
+    _plan: StartPlan | None = None
     _expected: tuple[str, ...] = ()
 
     def push(self, key: str, columns: Sequence[str], data: NDArray[np.float64], expected: Sequence[str],
@@ -457,8 +433,7 @@ class TwinCore:
         self.segment += 1
         self.engine.reset()
         self._aligner = InputAligner()
-        self.n_samples, self.last_t, self._first, self._resume_floor = 0, math.nan, False, -math.inf
-        self._pose = None
+        self.n_samples, self.last_t, self._first, self._plan = 0, math.nan, False, None
         self._event("restart", WARN, f"{why}: run segment {self.segment - 1} ended; segment {self.segment} starts "
                                      "from rest at its first sample", {"segment": str(self.segment)})
         return out
@@ -466,8 +441,7 @@ class TwinCore:
     def _reset_run(self) -> None:
         self.engine.reset()
         self._aligner = InputAligner()
-        self.n_samples, self.last_t, self._first, self._resume_floor = 0, math.nan, True, -math.inf
-        self._pose = None
+        self.n_samples, self.last_t, self._first, self._plan = 0, math.nan, True, None
         self.ended, self.latest, self._health = False, None, None
         self.session_status = {k: _ok(k) for k in SESSION_KINDS}
         self.status = dict(self.session_status)
@@ -478,78 +452,27 @@ class TwinCore:
         return (f"run {self.run_id[:8] or '-'} {what}: {self.n_samples} samples, last t = {self.last_t:.6f} s; "
                 f"alarms active: {', '.join(raised) or 'none'}")
 
-    def _first_block(self, block: InputBlock) -> InputBlock:
-        """Decide how this twin instance starts the run at its first block (see the module docstring)."""
-        self._first = False
-        fin = block.t[np.isfinite(block.t)]
-        if fin.size == 0:
-            return block
-        t1, dt = float(fin[0]), 1.0 / self._rate
-        doc = self.run_doc or {}
-        t_start = doc.get("t_start")
-        late = isinstance(t_start, (int, float)) and t1 > float(t_start) + self.cfg.alarms.gap_factor * dt
-        ck = self._load_checkpoint()
-        eng = self.engine
-        if ck is not None and t1 <= ck.t + self.cfg.alarms.gap_factor * dt + 1e-9:
-            eng.resume(ck.t, ck.ag, ck.state, ck.n_samples)
-            self._resume_floor = ck.t
-            self._event("restart", WARN, f"the twin resumed run {self.run_id[:8]} from its checkpoint at "
-                                         f"t = {ck.t:.6f} s (instance {ck.instance[:8]}): no sample lost, the state is "
-                                         "exact", {"resumed_at": repr(ck.t), "uncertain_from": "", "lost_s": "0"},
-                        stamp=ck.t)
-            return _tail(block, block.t > ck.t)
-        if ck is None and not late:
-            return block
-        since = ck.t if ck is not None else float(t_start)  # type: ignore[arg-type]
-        lost = t1 - since
-        what = (f"the twin restarted in run {self.run_id[:8]}: {lost:.3f} s of samples missed after its checkpoint at "
-                f"t = {since:.6f} s" if ck is not None else
-                f"the twin joined run {self.run_id[:8]} late: {lost:.3f} s after its start at t = {since:.6f} s")
-        if block.string_pots is not None and eng.cfg.layout is not None:
-            dev = None if ck is None else ck.state[6:] - eng.midway_balls(ck.state)
-            self._pose = ([], what, since, dev)  # POSE_WINDOW_S of measured poses first: see _pose_start
-            return self._pose_start(block)
-        self._event("restart", ERROR, f"{what}; no measured pose (no string pots): started from rest at t = {t1:.6f} s: "
-                                      f"predictions invalid from t = {t1:.6f} s until the platform is at rest",
-                    {"uncertain_from": repr(t1), "lost_s": f"{lost:.6f}", "start": "rest"}, stamp=t1)
+    def _start(self, block: InputBlock) -> InputBlock:
+        """This twin instance's start in the run (restart.StartPlan), block by block."""
+        if self._plan is None:
+            self._first = False
+            self._plan = StartPlan(self.engine, self.run_id, self._rate, self.cfg.alarms.gap_factor)
+            t_start = (self.run_doc or {}).get("t_start")
+            t_start = float(t_start) if isinstance(t_start, (int, float)) else None
+            block, ev = self._plan.first(block, self._load_checkpoint(), t_start)
+        else:
+            block, ev = self._plan.more(block)
+        if ev is not None:
+            self._event("restart", ev.level, ev.message, ev.values, stamp=ev.stamp)
         return block
-
-    def _pose_start(self, block: InputBlock) -> InputBlock:
-        """Collect POSE_WINDOW_S of measured poses, then start at the window's last sample."""
-        assert self._pose is not None  # noqa: S101
-        blocks, what, since, dev = self._pose
-        blocks.append(block)
-        n = sum(b.t.shape[0] for b in blocks)
-        if n * (1.0 / self._rate) < POSE_WINDOW_S:
-            return _tail(block, np.zeros(block.t.shape[0], dtype=bool))
-        self._pose = None
-        win = _concat(blocks)
-        start = self.engine.state_from_pose(win, dev)
-        if start is None:
-            t1 = float(win.t[0])
-            lost = t1 - since
-            self._event("restart", ERROR, f"{what}; the measured pose could not be solved: started from rest at "
-                                          f"t = {t1:.6f} s: predictions invalid until the platform is at rest",
-                        {"uncertain_from": repr(t1), "lost_s": f"{lost:.6f}", "start": "rest"}, stamp=t1)
-            return win
-        t0, a0, y0 = start
-        self.engine.resume(t0, a0, y0)
-        self._event("restart", ERROR, f"{what}; state re-initialised from the measured platform pose (string pots, "
-                                      f"{n} samples) at t = {t0:.6f} s, balls {'midway' if dev is None else 'at the checkpoint offsets'}: "
-                                      f"predictions uncertain from "
-                                      f"t = {t0:.6f} s", {"uncertain_from": repr(t0), "lost_s": f"{t0 - since:.6f}",
-                                                          "start": "measured_pose"}, stamp=t0)
-        return _tail(win, win.t > t0)
 
     def _drain(self, expected: Sequence[str], *, force: bool) -> list[OutputBlock]:
         out = []
         while (block := self._aligner.pop(expected, force=force)) is not None:
-            if self._pose is not None:
-                block = self._pose_start(block)
-            elif self._first:
-                block = self._first_block(block)
-            elif math.isfinite(self._resume_floor):
-                block = _tail(block, ~(block.t <= self._resume_floor))  # the overlap of a rewound source
+            if self._first or (self._plan is not None and self._plan.collecting):
+                block = self._start(block)
+            elif self._plan is not None and math.isfinite(self._plan.floor):
+                block = select_rows(block, ~(block.t <= self._plan.floor))  # the overlap of a rewound source
             if block.t.shape[0] == 0:
                 continue
             try:
