@@ -1,7 +1,7 @@
 """The live twin's ROS-free core: one run at a time, its identity, restarts, liveness, the engine.
 
 The engine owns every alarm rule on samples (bad values, gaps, impacts, margins). This core adds
-what only a long-running twin sees (docs/twin.md, "Faults"):
+what only a long-running twin sees (docs/twin.md, "The live session"):
 
 * **Run identity.** It serves one run (``SessionConfig.run_id``, or the run announced on
   ``/ris/test_info`` when none is given). Blocks of another run, or without a run while it has one,
