@@ -117,13 +117,37 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
             "ris_recorder": {"output": str(bag)}}
 
 
+def _recorded_platform(bag: Path, runner: RunnerNode) -> PlatformParams | None:
+    """The platform the twin used: the run's test_info as recorded in the bag (a replay: the recorded
+    test's, not the command line's), else as the runner heard it. The bag first: the runner's latched
+    test_info subscription was seen to miss a short rate-max replay's announcements (3 of 9 runs)
+    while the twin and the recorder got them."""
+    from ris_twin.io import open_bag
+
+    docs: list[str] = []
+    try:
+        with open_bag(bag, strict=False) as reader:
+            name = runner.contract.topic("test_info").name
+            if name in reader.topics():
+                docs = [str(msg.data) for _t, _ns, msg in reader.read([name])]
+    except Exception:  # noqa: BLE001 - the summary must not fail the run
+        docs = []
+    heard = runner.infos.get(runner.run_id)
+    for text in [*reversed(docs), *([json.dumps(heard)] if heard else [])]:
+        try:
+            doc = json.loads(text)
+        except ValueError:
+            continue
+        info = parse_info(text) if isinstance(doc, dict) and doc.get("run_id") == runner.run_id else None
+        if info is not None:
+            return info[0]
+    return None
+
+
 def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -> None:
     from ris_twin.io import open_bag
 
-    doc = runner.infos.get(runner.run_id)
-    info = parse_info(json.dumps(doc)) if doc else None
-    if info is not None:  # the platform the twin used (a replay: the bag's, not the command line's)
-        params = info[0]
+    params = _recorded_platform(bag, runner) or params
     cols, rows = runner.table()
     if rows.shape[0]:
         ns = params.n_states

@@ -106,4 +106,4 @@ def test_the_replay_summary_is_the_recorded_summary(replays: Replays) -> None:
     lines = [SUMMARY.search(out) for _i, out, _c, _e in replays.results]
     same = sum(1 for m in lines if m is not None and m.group(0) == rec.group(0))
     print(f"{same} of {REPLAYS} replay summaries equal the recording's: {rec.group(0)}")
-    assert same == REPLAYS, [m.group(0) if m else None for m in lines]
+    assert same == REPLAYS, "\n".join(str(m.group(0) if m else None) for m in lines)
