@@ -245,6 +245,7 @@ class TwinCore:
     _pending_end: str | None = None
     _plan: StartPlan | None = None
     _expected: tuple[str, ...] = ()
+    _held_overflow = False
 
     def push(self, key: str, columns: Sequence[str], data: NDArray[np.float64], expected: Sequence[str],
              run: str = "") -> list[OutputBlock | _EndOfRun]:
@@ -344,7 +345,7 @@ class TwinCore:
         """Write the checkpoint (if checkpoints are on); a failure is one health WARN, not a crash."""
         if self._ckpt_dir is None or not self.run_id:
             return
-        ck = self.checkpoint(ended=ended)
+        ck = self.checkpoint(ended=ended or self.ended)  # a run that ended stays ended (never resumed)
         if ck is None:
             return
         try:
@@ -395,9 +396,13 @@ class TwinCore:
             self._held_since = self._clock()
         if len(self._held) < MAX_HELD:
             self._held.append((f"{run}|{key}", columns, data))
+        elif not self._held_overflow:
+            self._held_overflow = True
+            self._set_health(ERROR, f"{MAX_HELD} blocks of run {run[:8]} held without its /ris/test_info: later "
+                                    "ones are dropped until it arrives", {"run_id": run})
 
     def _release_held(self) -> list[OutputBlock | _EndOfRun]:
-        held, self._held = self._held, []
+        held, self._held, self._held_overflow = self._held, [], False
         out: list[OutputBlock | _EndOfRun] = []
         for tag, cols, data in held:
             run, key = tag.split("|", 1)

@@ -213,3 +213,24 @@ def test_at_rate_max_an_overrun_is_a_stall_not_the_latency_budget(test_run) -> N
     fast, _ = _core()
     fast.test_info(_info(test_run.params, rate=0.0))
     assert fast.engine.cfg.alarms.overrun_min_s == 1.0
+
+
+def test_a_run_that_ended_is_never_resumed(tmp_path: Path, test_run) -> None:  # type: ignore[no-untyped-def]
+    core, _ = _core(tmp_path)
+    core.test_info(_info(test_run.params))
+    _push_all(core, list(test_run.blocks(16))[:50])
+    core.push("table_motion", COLS["table_motion"], np.empty((0, 5)), [], RUN)  # the end marker
+    core.save_checkpoint()  # what the node does again on shutdown
+    assert load_checkpoint(tmp_path, RUN, 8) is None
+
+
+def test_too_many_blocks_waiting_for_test_info_is_an_error_not_a_silent_loss(test_run) -> None:  # type: ignore[no-untyped-def]
+    from ris_twin.twin.session import MAX_HELD
+
+    core, _ = _core(run="")
+    b = next(iter(test_run.blocks(4)))
+    data = np.column_stack([b.t, b.d, b.a])
+    for i in range(MAX_HELD + 5):
+        core.push("table_motion", COLS["table_motion"], data + np.eye(1, 5)[0] * i, [], RUN)
+    st = core.status["health"]
+    assert st.level == 2 and f"{MAX_HELD} blocks of run" in st.message
