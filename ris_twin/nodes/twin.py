@@ -79,7 +79,7 @@ class TwinNode(Node):
             self.get_logger().info(line)
 
     def _on_info(self, msg: String) -> None:
-        self._publish(self.core.test_info(msg.data) or [])
+        self._publish(self.core.test_info(msg.data))
         self._announce()
 
     def _on_block(self, key: str, msg: Float64MultiArray) -> None:
@@ -158,7 +158,7 @@ class TwinNode(Node):
         self.pubs["alarms"].publish(m.alarm_array(t, self.core.status, self.core.run_id))
 
     def close(self) -> None:
-        """Keep the last state for a restart (the run is not over: no end marker was seen)."""
+        """Keep the last state for a restart (a run that ended stays ended)."""
         self.core.save_checkpoint()
 
 

@@ -198,21 +198,22 @@ class TwinCore:
         return out
 
     # ------------------------------------------------------------------ inputs
-    def test_info(self, text: str) -> None:
-        """A /ris/test_info message: binds the run, builds its engine, or names a foreign run."""
+    def test_info(self, text: str) -> list[OutputBlock | _EndOfRun]:
+        """A /ris/test_info message: binds the run, builds its engine, or names a foreign run; the output
+        of the run's blocks that waited for it."""
         try:
             doc = info_doc(text)
         except ValueError:
-            return
+            return []
         if doc is None:
-            return
+            return []
         rid = str(doc.get("run_id", ""))
         if rid != self.run_id or self.run_doc is None:
             if self.cfg.run_id and rid != self.cfg.run_id or (rid != self.run_id and self._active()):
                 self._foreign_docs[rid] = doc
                 if str(doc.get("status", "")) not in ("finished", "interrupted", "failed"):
                     self._raise_foreign(rid, "/ris/test_info", f"test_info of another run ({describe_origin(doc)})")
-                return
+                return []
             if rid != self.run_id and self.n_samples:
                 self.logs.append(self._summary("left for a new run (its source stopped without an end marker)"))
                 self._reset_run()
@@ -227,9 +228,9 @@ class TwinCore:
             self._announced_wall = self._clock()  # the source says it streams: "no input since start" counts
         if new_instance and self.n_samples:
             self._pending_end = f"the table source restarted (new instance {str(doc.get('instance'))[:8]})"
-            return
+            return []
         if self.n_samples or (old is not None and old.get("instance") == doc.get("instance")):
-            return  # a status update of the run being twinned (running, paused, finished)
+            return []  # a status update of the run being twinned (running, paused, finished)
         info = parse_info(text) if self.cfg.from_test_info else None
         if self._engine is not None and self._engine.cfg.alarms != self._alarms():
             self._engine = None  # rate max: the overrun rule of the run
@@ -240,7 +241,7 @@ class TwinCore:
                              f"{self._platform.n_cabinets}, e = ({self._platform.ecc_x}, {self._platform.ecc_y}) m, "
                              f"direction {self._direction:g} deg, {self._rate:g} Hz")
         self._build()
-        self._release_held()
+        return self._release_held()  # the held blocks' output: the node publishes it
 
     _pending_end: str | None = None
     _plan: StartPlan | None = None

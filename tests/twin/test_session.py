@@ -102,7 +102,8 @@ def test_blocks_wait_for_their_runs_test_info(test_run) -> None:  # type: ignore
     blocks = list(test_run.blocks(16))[:20]
     assert _push_all(core, blocks, run=RUN, clk=clk) == []  # held: the run's test_info is not here yet
     assert core.ready() is not None and core.ready().run_id == ""  # ready for "a run", none bound
-    core.test_info(_info(ganged))
+    outs = core.test_info(_info(ganged))
+    assert sum(len(o) for o in outs) == 20 * 16  # every held sample's output is handed back to publish
     assert core.platform.n_cabinets == 2 and core.run_id == RUN
     assert core.ready().run_id == RUN and core.ready().n_cabinets == 2
     assert core.n_samples == 20 * 16  # the held blocks went through the N = 2 engine
