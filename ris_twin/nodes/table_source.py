@@ -46,7 +46,7 @@ class TableSource(Node):
         self.pubs = {k: self.create_publisher(Float64MultiArray, c.topic(k).name, qos_profile(c.topic(k)))
                      for k in self.feed.keys}
         self.info_pub = self.create_publisher(String, c.topic("test_info").name, qos_profile(c.topic("test_info")))
-        self._set_status("starting", rate=self.cfg.rate)
+        self._set_status("starting", rate=self.cfg.rate, streams=list(self.feed.keys))
         self.clock_pub = (self.create_publisher(Clock, c.topic("clock").name, qos_profile(c.topic("clock")))
                           if self.cfg.publish_clock else None)
         tw, rd = c.topic("twin_block"), c.topic("twin_ready")

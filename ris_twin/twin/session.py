@@ -33,6 +33,7 @@ import numpy as np
 
 from ris_twin.errors import RisTwinError
 from ris_twin.model import bearing_positions
+from ris_twin.twin.align import SENSORS as SENSOR_KEYS
 from ris_twin.twin.align import InputAligner, StreamError, select_rows
 from ris_twin.twin.blocks import ERROR, OK, WARN, AlarmEvent, InputBlock
 from ris_twin.twin.checkpoint import Checkpoint, checkpoint_dir, load_checkpoint, save_checkpoint
@@ -252,6 +253,9 @@ class TwinCore:
              run: str = "") -> list[OutputBlock | _EndOfRun]:
         """One decoded block of stream ``key`` of run ``run``; the output blocks it completes (and
         ``END_OF_RUN`` where a run segment ended)."""
+        streams = (self.run_doc or {}).get("streams")
+        if isinstance(streams, list) and run == self.run_id:  # the run says which sensors it streams: wait for
+            expected = [k for k in SENSOR_KEYS if k in streams]  # them from the first block (DDS may be slower)
         self._expected = tuple(expected)
         unbound = not self.run_id and not self.cfg.run_id and not self._active()
         if run != self.run_id and not (unbound and run):
