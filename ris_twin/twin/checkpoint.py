@@ -3,7 +3,7 @@
 A checkpoint is everything the real-time stepper needs to go on bit for bit (the eq 5.2 state, the
 stamp and table acceleration of the last accepted sample) plus what ties it to one run: the run id
 of ``/ris/test_info``, the number of samples integrated, the twin instance that wrote it and the wall
-time. The twin node writes it after every published batch (a few hundred bytes, written to a temporary
+time. The twin node writes it before every published batch (a few hundred bytes, written to a temporary
 file and renamed over the old one, so a twin killed mid-write leaves the previous checkpoint whole;
 no fsync: the page cache outlives a killed process, and a power cut loses the test anyway) and at
 the end of a run with ``ended = True`` (a finished run is never resumed).
@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -149,7 +148,3 @@ def load_checkpoint(folder: Path, run_id: str, n_states: int) -> Checkpoint | No
         raise TwinError("checkpoint.state", ck.n_states, f"must have {n_states} values for this platform", str(path))
     return ck
 
-
-def now() -> float:
-    """Wall time for ``Checkpoint.wall_time`` (s)."""
-    return time.time()

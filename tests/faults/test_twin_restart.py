@@ -35,7 +35,6 @@ def _run(domain: int, tmp: Path, rate: float, kill_at: float, down_s: float) -> 
         t_restart_wall = time.monotonic()
         procs.start("twin", "twin", _twin(tmp))
         assert wait_for(lambda: col.end_markers("twin_block", RUN) >= 1, 90), procs.log("twin")
-        recover_s = None
         assert procs.procs["source"].wait(30) == 0, procs.log("source")
         rows = col.rows("twin_block", RUN)
         after = rows[rows[:, 0] > t_killed]
