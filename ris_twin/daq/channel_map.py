@@ -418,6 +418,8 @@ def _channel(i: int, item: Any, src: str | None) -> Channel:
     q = _choice(f"{w}.quantity", item.get("quantity"), tuple(QUANTITIES), src)
     dim = QUANTITIES[q][0]
     units = item.get("units", "V" if dim == "none" else None)
+    if dim == "none" and any(units in u for u in UNITS.values()):  # an unused channel keeps its label
+        units = "V"
     if units not in UNITS[dim]:
         raise DaqError(f"{w}.units", units, f"must be a {dim} unit for {q}: one of {', '.join(UNITS[dim])}", src)
     sign = item.get("sign", 1)
