@@ -112,7 +112,7 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
               "scale_percent": float(scale), "duration_s": float(duration or 0.0), "wait_for_subscribers": 2,
               "bag": str(args.replay or ""), "sample_rate_hz": float(args.sample_rate),
               **NOISE_LEVELS[args.noise]}
-    return {"table_source": source, "twin": {**common, "from_test_info": True,
+    return {"table_source": source, "twin": {**common, "from_test_info": True, "wait_for_subscribers": 1,
                                              "sample_rate_hz": float(args.sample_rate)},
             "ris_recorder": {"output": str(bag)}}
 
