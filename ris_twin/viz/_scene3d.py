@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
     from ris_twin.model import PlatformParams
 
-__all__ = ["CABINET_HEIGHT", "TableAndBalls", "log_geometry", "log_impacts", "log_orbits", "log_peak_pose", "log_platform"]
+__all__ = ["BALL_RADIUS", "CABINET_HEIGHT", "DECK_T", "TableAndBalls", "log_geometry", "log_impacts", "log_orbits", "log_peak_pose", "log_platform", "platform_boxes"]
 
 CABINET_HEIGHT = 2.026
 """Cabinet height H (m), thesis Ch. 2 (W 0.70 x D 1.20 x H 2.026 m)."""
@@ -57,8 +57,10 @@ def _circle(c: NDArray[np.float64], r: float, n: int = 48) -> NDArray[np.float64
     return np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a), np.full(n + 1, 0.002)])
 
 
-def _platform_boxes(p: PlatformParams) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+def platform_boxes(p: PlatformParams) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
                                                 NDArray[np.float64]]:
+    """The top frame and cabinets as boxes in the platform frame (m): (frame half sizes (1, 3), frame
+    centre (1, 3), cabinet half sizes (N, 3), cabinet centres (N, 3)); Rerun and the RViz markers draw these."""
     xi = bearing_positions(p)
     fx = p.n_cabinets * p.plank_spacing + 0.2
     fy = max(p.bearing_spacing + 0.2, p.cabinet_depth)
@@ -81,7 +83,7 @@ def log_geometry(rec: rr.RecordingStream, p: PlatformParams, *, measured: bool) 
     rr.log("world/table/bowls", rr.LineStrips3D([_circle(c, p.bowl.r_max) for c in xi], colors=[BOWL_COLOR],
                                                 radii=[0.004], labels=[f"bowl {i + 1}" for i in range(len(xi))],
                                                 show_labels=False), static=True, recording=rec)
-    fh, fc, ch, cc = _platform_boxes(p)
+    fh, fc, ch, cc = platform_boxes(p)
     names = [f"cabinet {j + 1}" for j in range(p.n_cabinets)]
     rr.log("world/table/platform/frame", rr.Boxes3D(half_sizes=fh, centers=fc, colors=[TWIN_COLOR], fill_mode=rr.components.FillMode.Solid,
                                                     labels=["top frame (twin)"], show_labels=False),
@@ -160,7 +162,7 @@ def log_orbits(rec: rr.RecordingStream, paths: NDArray[np.float64]) -> None:
 
 def log_peak_pose(rec: rr.RecordingStream, p: PlatformParams, pose: NDArray[np.float64], label: str) -> None:
     """A red wireframe of the platform at its largest displacement (static): ``pose`` [u_x, u_y, theta]."""
-    fh, fc, ch, cc = _platform_boxes(p)
+    fh, fc, ch, cc = platform_boxes(p)
     half = float(pose[2]) / 2.0
     rr.log("world/table/platform_peak", rr.Transform3D(translation=[float(pose[0]), float(pose[1]), 0.0],
                                                        quaternion=[0.0, 0.0, np.sin(half), np.cos(half)]),

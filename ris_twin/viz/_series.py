@@ -223,9 +223,15 @@ class LoopSink:
 
     def close(self) -> dict[str, int]:
         """Log the whole loop and its axes (static); rows of ``loop/now``."""
+        if not self.draw():
+            return {}
+        return {"loop/now": self.rows} if self.rows else {}
+
+    def draw(self) -> bool:
+        """Log the loop so far and its axes (static: a later draw replaces it); False when too short."""
         bounds = self.bounds()
         if bounds is None:
-            return {}
+            return False
         path, inside = self._collected()
         cut = np.flatnonzero(np.diff(inside.astype(np.int8))) + 1  # runs of "every ball inside" / "a ball past"
         lo, hi = np.concatenate([[0], cut]), np.concatenate([cut, [path.shape[0]]])
@@ -236,4 +242,4 @@ class LoopSink:
         rr.log("loop/axes", rr.LineStrips2D([[[-xr, 0.0], [xr, 0.0]], [[0.0, yr], [0.0, -yr]]], colors=[(140, 140, 140)],
                                             radii=[-0.75], labels=["u_long [mm]", "a_long [% g]"], show_labels=True),
                static=True, recording=self.rec)
-        return {"loop/now": self.rows} if self.rows else {}
+        return True

@@ -1,0 +1,375 @@
+"""The live view's core (no ROS): the twin's outputs as they arrive -> the same Rerun scene as
+``ris-twin view``, at a display rate.
+
+The viewer node pushes every block, pose and alarm it receives (:meth:`LiveStream.add_block`,
+:meth:`~LiveStream.add_pose`, :meth:`~LiveStream.alarm`) and calls :meth:`LiveStream.tick` from a
+timer at ``display_rate_hz``. A tick cuts what arrived into a window by stamp (the twin's rows and the
+table/sensor rows up to the twin's last stamp; the table alone when the twin has been silent for
+``twin_wait_s``) and logs it with :class:`ris_twin.viz.scene_log.RunLogger`, the logger of
+``ris-twin view``. The series keep every sample (peak-preserving decimation to ``series_rate_hz``);
+the 3D scene gets at most ``display_rate_hz`` frames per second of wall time (a token bucket of
+``burst_frames``): when the test runs faster than real time or the viewer falls behind, the older
+frames of a window are dropped (counted in :attr:`LiveReport.frames_dropped`), never a sample.
+
+:func:`open_stream` makes the recording stream for ``spawn`` / ``web`` / a viewer URL and/or a file.
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import rerun as rr
+
+from ris_twin.twin.recorded import Block, RunData
+from ris_twin.twin.test_info import info_doc, parse_info
+from ris_twin.viz._series import log_limits
+from ris_twin.viz.errors import VizError
+from ris_twin.viz.scene_log import TEXT_LEVEL, RunLogger, SceneOptions, send_alarm_rows
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from ris_twin.viz.scene_log import Frame
+
+__all__ = ["LiveReport", "LiveStream", "LiveViewConfig", "ViewTarget", "free_port", "open_stream", "parse_view", "start_viewer"]
+
+_KEYS = ("table_motion", "string_pots", "platform_accel", "twin_block")
+BUDGET_HEADROOM = 1.05
+"""The display budget is 5 % above ``display_rate_hz``: the frame grid's stride is rounded
+(round(4096 / 30) = 137 samples: 29.9 frames/s; at 1024 Hz 30.1 frames/s)."""
+LOOP_REDRAW_S = 5.0
+"""The live loop path (static, the whole run) is redrawn this often (s of wall time)."""
+LIMIT_STEP_S = 1.0
+"""The limit lines (r_max, 0.25/0.30/0.33 g) are extended every this much sample time (s)."""
+
+
+@dataclass(frozen=True, slots=True)
+class LiveViewConfig:
+    """The live view's rates.
+
+    Attributes:
+        display_rate_hz: 3D frames per second (wall time and sample time), in (0, 240].
+        series_rate_hz: series decimated to about this rate (peak-preserving), >= 0; 0 = every sample.
+        trail_s: ball trails (s), >= 0.
+        burst_frames: frames a tick may send after a late tick (token bucket size), >= 1.
+        twin_wait_s: show the table alone when no twin row arrived for this long (s, wall), > 0.
+    """
+
+    display_rate_hz: float = 30.0
+    series_rate_hz: float = 200.0
+    trail_s: float = 0.5
+    burst_frames: int = 3
+    twin_wait_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.display_rate_hz) and 0 < self.display_rate_hz <= 240):  # noqa: PLR2004
+            raise VizError("LiveViewConfig.display_rate_hz", self.display_rate_hz, "must be in (0, 240] Hz")
+        if not (math.isfinite(self.series_rate_hz) and self.series_rate_hz >= 0):
+            raise VizError("LiveViewConfig.series_rate_hz", self.series_rate_hz, "must be >= 0 (0 = every sample)")
+        if not (math.isfinite(self.trail_s) and self.trail_s >= 0):
+            raise VizError("LiveViewConfig.trail_s", self.trail_s, "must be >= 0 s")
+        if isinstance(self.burst_frames, bool) or not isinstance(self.burst_frames, int) or self.burst_frames < 1:
+            raise VizError("LiveViewConfig.burst_frames", self.burst_frames, "must be an integer >= 1")
+        if not (math.isfinite(self.twin_wait_s) and self.twin_wait_s > 0):
+            raise VizError("LiveViewConfig.twin_wait_s", self.twin_wait_s, "must be > 0 s")
+
+
+@dataclass
+class LiveReport:
+    """What the live view did so far.
+
+    Attributes:
+        ticks: display ticks. windows: windows logged. frames_due: 3D frames of the samples received
+        (``display_rate_hz`` per second of sample time). frames_sent: 3D frames logged. samples: twin
+        rows logged. table_rows: table rows logged. alarms: alarm-log rows. rows: entity -> rows (after
+        :meth:`LiveStream.finish`).
+    """
+
+    ticks: int = 0
+    windows: int = 0
+    frames_due: int = 0
+    frames_sent: int = 0
+    samples: int = 0
+    table_rows: int = 0
+    alarms: int = 0
+    rows: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def frames_dropped(self) -> int:
+        """3D frames not shown (the test ran faster than the display, or a tick was late)."""
+        return self.frames_due - self.frames_sent
+
+
+class LiveStream:
+    """The live view of one run (see the module docstring).
+
+    Args:
+        rec: the recording stream (:func:`open_stream`).
+        cfg: rates.
+        run_id: only this run's test_info is taken ("" = the first one with a platform).
+    """
+
+    def __init__(self, rec: rr.RecordingStream, cfg: LiveViewConfig, run_id: str = "") -> None:
+        self.rec, self.cfg, self.run_id = rec, cfg, run_id
+        self.report = LiveReport()
+        self.logger: RunLogger | None = None
+        self.info: dict[str, Any] | None = None
+        self._run: RunData | None = None
+        self._pending: dict[str, list[NDArray[np.float64]]] = {}
+        self._cols: dict[str, tuple[str, ...]] = {}
+        self._poses: list[tuple[float, float, float, float]] = []
+        self._alarm_rows: list[tuple[float, str, str]] = []
+        self._levels: dict[str, tuple[int, str]] = {}
+        self._tokens = float(cfg.burst_frames)
+        self._last_tick: float | None = None
+        self._twin_wall = -math.inf
+        self._edge = -math.inf
+        self._t_range = (math.inf, -math.inf)
+        self._limit_t = -math.inf
+        self._loop_wall = -math.inf
+        self.ended = False
+
+    # -- input ---------------------------------------------------------------------------------
+    def test_info(self, text: str) -> bool:
+        """Take the run's test_info (platform, direction, rate, streams); True when the scene starts now."""
+        if self.logger is not None:
+            return False
+        parsed = parse_info(text)
+        try:
+            doc = info_doc(text) or {}
+        except ValueError:
+            return False
+        if parsed is None or (self.run_id and doc.get("run_id") != self.run_id):
+            return False
+        params, deg, rate = parsed
+        streams = doc.get("streams")
+        has_meas = not isinstance(streams, list) or "string_pots" in streams
+        self.info = doc
+        self._run = RunData(Path("live"), {}, doc, params, deg, rate, str(doc.get("motion", "")), {}, {})
+        opts = SceneOptions(self.cfg.display_rate_hz, self.cfg.series_rate_hz or None, self.cfg.trail_s,
+                            measured_topic=True)
+        self.logger = RunLogger(self.rec, params, self._run.axes, rate, has_twin=True, has_meas=has_meas, opts=opts)
+        self.logger.blueprint(final=False)
+        return True
+
+    def add_block(self, key: str, cols: tuple[str, ...], data: NDArray[np.float64], now: float) -> None:
+        """Rows of a block topic (``table_motion``, ``string_pots``, ``platform_accel``, ``twin_block``);
+        an empty twin block is the end of the run."""
+        if key not in _KEYS:
+            raise VizError("LiveStream.add_block(key)", key, f"must be one of {', '.join(_KEYS)}")
+        if key == "twin_block":
+            if data.shape[0] == 0:
+                self.ended = True
+                return
+            self._twin_wall = now
+        if data.shape[0] == 0:
+            return
+        self._cols[key] = cols
+        self._pending.setdefault(key, []).append(np.asarray(data, dtype=np.float64))
+
+    def add_pose(self, t: float, u_x: float, u_y: float, theta: float) -> None:
+        """One measured platform pose (/ris/measured/pose)."""
+        self._poses.append((t, u_x, u_y, theta))
+
+    def alarm(self, t: float, kind: str, level: int, message: str) -> None:
+        """An alarm status; a change of level (or of a raised alarm's message) becomes an alarm-log row."""
+        last = self._levels.get(kind, (0, ""))
+        if last[0] == level and (level == 0 or last[1] == message):
+            return
+        self._levels[kind] = (level, message)
+        name = ("OK", "WARN", "ERROR", "STALE")[level] if 0 <= level <= 3 else str(level)  # noqa: PLR2004
+        self._alarm_rows.append((t, TEXT_LEVEL.get(level, "WARN"), f"[{kind}] {name}: {message}"))
+
+    # -- output --------------------------------------------------------------------------------
+    def _window(self, now: float) -> RunData | None:
+        assert self._run is not None  # noqa: S101 - only after test_info
+        twin = self._pending.get("twin_block")
+        if twin:
+            edge = max(float(a[-1, 0]) for a in twin)
+        elif now - self._twin_wall > self.cfg.twin_wait_s and self._pending.get("table_motion"):
+            edge = max(float(a[-1, 0]) for a in self._pending["table_motion"])
+        else:
+            return None
+        blocks: dict[str, Block] = {}
+        for key, parts in self._pending.items():
+            if not parts:
+                continue
+            a = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            inside = a[:, 0] <= edge
+            parts[:] = [] if inside.all() else [a[~inside]]
+            if inside.any():
+                blocks[key] = Block(self._cols[key], a[inside] if not inside.all() else a)
+        poses = [p for p in self._poses if p[0] <= edge]
+        self._poses = [p for p in self._poses if p[0] > edge]
+        self._edge = edge
+        pose_arr = {"measured_pose": np.array(poses, dtype=np.float64)} if poses else {}
+        return RunData(self._run.path, {}, self._run.info, self._run.params, self._run.direction_deg,
+                       self._run.rate_hz, self._run.motion, blocks, pose_arr)
+
+    def tick(self, now: float) -> Frame | None:
+        """One display tick at wall time ``now`` (s, monotonic): log what arrived; the latest 3D frame
+        (None before the first)."""
+        rep = self.report
+        rep.ticks += 1
+        dt = 0.0 if self._last_tick is None else max(0.0, now - self._last_tick)
+        self._last_tick = now
+        self._tokens = min(float(self.cfg.burst_frames), self._tokens + dt * self.cfg.display_rate_hz * BUDGET_HEADROOM)
+        if self.logger is None:
+            return None
+        w = self._window(now)
+        if w is not None and "table_motion" in w.blocks:
+            due, sent = self.logger.add(w, max_frames=int(self._tokens + 1e-9))
+            self._tokens -= sent
+            rep.windows += 1
+            rep.frames_due += due
+            rep.frames_sent += sent
+            tw = w.blocks.get("twin_block")
+            rep.samples += len(tw) if tw is not None else 0
+            tm = w.blocks["table_motion"]
+            rep.table_rows += len(tm)
+            self._t_range = (min(self._t_range[0], float(tm.data[0, 0])), max(self._t_range[1], float(tm.data[-1, 0])))
+            self._extend_limits()
+        self._log_alarms(self.logger.take_extra())
+        if now - self._loop_wall >= LOOP_REDRAW_S and self.logger.loop.bounds() is not None:
+            self._loop_wall = now
+            self.logger.loop.draw()
+        return self.logger.last
+
+    def _extend_limits(self) -> None:
+        t1 = self._t_range[1]
+        if t1 - self._limit_t >= LIMIT_STEP_S:
+            t0 = self._t_range[0] if self._limit_t == -math.inf else self._limit_t
+            assert self.logger is not None  # noqa: S101
+            log_limits(self.rec, t0, t1, r_max=self.logger.p.bowl.r_max, impacts=(np.zeros(0), np.zeros(0)))
+            self._limit_t = t1
+
+    def _log_alarms(self, extra: list[tuple[float, str, str]]) -> None:
+        rows, self._alarm_rows = [*self._alarm_rows, *extra], []
+        self.report.alarms += send_alarm_rows(self.rec, rows)
+
+    def finish(self, now: float) -> LiveReport:
+        """Log the rows still pending (with a full bucket of 3D frames), then what
+        needs the whole run (limits, loop, ball paths, peak pose, the final blueprint); flush. The report."""
+        if self.logger is None:
+            return self.report
+        self._twin_wall = -math.inf
+        self._tokens = float(self.cfg.burst_frames)  # the run is over: the last rows get a full bucket
+        for _ in range(3):  # the twin's last rows, then the table rows after them
+            if not any(self._pending.values()):
+                break
+            self.tick(now)
+        if self.report.alarms == 0 and not self._alarm_rows and not self.logger.extra:
+            rr.log("alarms", rr.TextLog("no alarms recorded", level="INFO"), static=True, recording=self.rec)
+        self._log_alarms(self.logger.take_extra())
+        t_range = self._t_range if self._t_range[0] <= self._t_range[1] else (0.0, 0.0)
+        self.report.rows = self.logger.close(t_range)
+        self.logger.blueprint(final=True, t_range=t_range)
+        self.rec.flush(timeout_sec=10.0)
+        return self.report
+
+
+@dataclass(frozen=True, slots=True)
+class ViewTarget:
+    """Where the live stream goes: ``mode`` none | spawn | web | url (``url`` then), and/or ``save`` (.rrd)."""
+
+    mode: str
+    url: str = ""
+    save: str = ""
+
+
+def parse_view(view: str, save: str = "") -> ViewTarget:
+    """``''`` (no viewer), ``spawn``, ``web`` or a viewer URL (``rerun+http://HOST:PORT/proxy``).
+
+    Raises:
+        VizError: anything else (naming the option), or a ``save`` path not ending in ``.rrd``.
+    """
+    v = view.strip()
+    if save and not save.endswith(".rrd"):
+        raise VizError("--view-save", save, "must be a path ending in .rrd")
+    if v in ("", "none"):
+        return ViewTarget("none", save=save)
+    if v in ("spawn", "web"):
+        return ViewTarget(v, save=save)
+    if v.startswith(("rerun+http://", "rerun+https://", "rerun://")) and len(v.split("://", 1)[1]) > 0:
+        return ViewTarget("url", v, save)
+    raise VizError("--view", view, "must be spawn, web or a viewer URL rerun+http://HOST:PORT/proxy")
+
+
+def free_port() -> int:
+    """A free TCP port on 127.0.0.1 (bound then released)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def start_viewer(mode: str, *, rerun_bin: str, preexec: Any = None) -> tuple[subprocess.Popen[bytes], str, str]:
+    """Start a Rerun viewer for a live view: ``spawn`` the native viewer (``rerun --port P``, detached: it
+    stays open after the run), ``web`` a web viewer with its gRPC proxy (``rerun --serve-web``), both
+    bound to 127.0.0.1 on free ports. Returns (process, gRPC URL to stream to, what to tell the user).
+
+    Raises:
+        VizError: the mode is neither, or the viewer did not start listening within 20 s.
+    """
+    import time
+
+    grpc = free_port()
+    if mode == "web":
+        web = free_port()
+        cmd = [rerun_bin, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc), "--web-viewer-port", str(web)]
+        say = f"live view: open http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy in a browser"
+    elif mode == "spawn":
+        cmd = [rerun_bin, "--port", str(grpc), "--bind", "127.0.0.1", "--hide-welcome-screen"]
+        say = f"live view: native Rerun viewer on rerun+http://127.0.0.1:{grpc}/proxy"
+    else:
+        raise VizError("--view", mode, "a viewer is started only for spawn or web")
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,  # noqa: S603
+                            preexec_fn=preexec if mode == "web" else None,  # noqa: PLW1509 - prctl only
+                            start_new_session=mode == "spawn")
+    _wait_port(grpc, proc, time.monotonic() + 20.0)
+    return proc, f"rerun+http://127.0.0.1:{grpc}/proxy", say
+
+
+def open_stream(target: ViewTarget, recording_id: str, *, rerun_bin: str, preexec: Any = None
+                ) -> tuple[rr.RecordingStream, subprocess.Popen[bytes] | None, str]:
+    """The recording stream of a live view and the viewer process it started (or None).
+
+    ``spawn`` / ``web`` start a viewer (:func:`start_viewer`), a URL connects to a running one,
+    ``save`` adds a file sink (both at once are fine). Returns (stream, process, what to tell the user).
+    """
+    rec = rr.RecordingStream("ris_twin", recording_id=recording_id)
+    sinks: list[Any] = []
+    proc: subprocess.Popen[bytes] | None = None
+    say = ""
+    if target.mode in ("spawn", "web"):
+        proc, url, say = start_viewer(target.mode, rerun_bin=rerun_bin, preexec=preexec)
+        sinks.append(rr.GrpcSink(url))
+    elif target.mode == "url":
+        sinks.append(rr.GrpcSink(target.url))
+        say = f"live view: streaming to {target.url}"
+    if target.save:
+        Path(target.save).parent.mkdir(parents=True, exist_ok=True)
+        sinks.append(rr.FileSink(target.save))
+        say = (say + "; " if say else "live view: ") + f"saving the stream to {target.save}"
+    if sinks:
+        rec.set_sinks(*sinks)
+    return rec, proc, say
+
+
+def _wait_port(port: int, proc: subprocess.Popen[bytes], deadline: float) -> None:
+    import socket
+    import time
+
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise VizError("--view", f"rerun exited with code {proc.returncode}", "the viewer did not start")
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.1)
+    raise VizError("--view", f"port {port}", "the viewer did not listen within 20 s")
