@@ -128,3 +128,10 @@ topics:
     qos: latched
     rate_hz: 0
     description: JSON end-of-run marker (run_id, status completed|interrupted|failed, reason, t_last); latched, in every bag.
+  markers:
+    name: /ris/twin/markers
+    type: visualization_msgs/msg/MarkerArray
+    qos: {reliability: reliable, durability: volatile, depth: 10}
+    rate_hz: 30
+    frame: table
+    description: The scene for RViz2 / Foxglove 3D (viewer node, display rate) - deck, bowls (CYLINDER, diameter 2 r_max = the lip), top frame, cabinets (CUBE), balls (SPHERE_LIST); stamp = the twin sample shown.

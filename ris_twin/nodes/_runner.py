@@ -7,7 +7,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -19,6 +19,11 @@ from ris_twin.io import BlockError, block_run, decode_block, load_contract
 from ris_twin.nodes._qos import qos_profile
 from ris_twin.twin.run_identity import describe_origin, parse_ready
 from ris_twin.twin.run_status import RunStatus
+from ris_twin.twin.test_info import parse_info
+from ris_twin.viz.live_status import LiveStatus
+
+if TYPE_CHECKING:
+    from ris_twin.model import PlatformParams
 
 __all__ = ["RunnerNode", "probe_domain"]
 
@@ -55,6 +60,22 @@ class RunnerNode(Node):
         self.create_subscription(String, ti.name, self._on_info, qos_profile(ti))
         self.create_subscription(String, rd.name, self._on_ready, qos_profile(rd))
         self.status_pub = self.create_publisher(String, rs.name, qos_profile(rs))
+        self.status: LiveStatus | None = None
+        self._show: Callable[[str], None] = echo
+        self.total_s: float | None = None  # the run's length in sample time, for progress and ETA
+
+    def start_status(self, period_s: float, show: Callable[[str], None], params: PlatformParams, rate_hz: float) -> None:
+        """Call ``show`` with the one-line live status (:class:`LiveStatus`) every ``period_s``; the
+        platform of the run's test_info replaces ``params`` when it is heard."""
+        self._show = show
+        self.status = LiveStatus(params, rate_hz, self.total_s)
+        self.create_timer(period_s, self._status_tick)
+
+    def _status_tick(self) -> None:
+        if self.status is not None and not self.ended:
+            with self.lock:
+                line = self.status.line(time.monotonic(), len(self.raised))
+            self._show(line)
 
     def _on_info(self, msg: String) -> None:
         try:
@@ -63,6 +84,10 @@ class RunnerNode(Node):
             return
         if isinstance(doc, dict):
             self.infos[str(doc.get("run_id", ""))] = doc
+            p = parse_info(msg.data) if self.status is not None and doc.get("run_id") == self.run_id else None
+            if p is not None and self.status is not None and (p[0].n_bearings, p[0].n_cabinets, p[2]) != (self.status.p.n_bearings, self.status.p.n_cabinets, self.status.rate):
+                with self.lock:
+                    self.status = LiveStatus(p[0], p[2], self.total_s)
 
     def _on_ready(self, msg: String) -> None:
         ready = parse_ready(msg.data)
@@ -82,6 +107,8 @@ class RunnerNode(Node):
             else:
                 self.columns = cols
                 self.rows.append(data)
+                if self.status is not None:
+                    self.status.add(cols, data, time.monotonic())
                 self.t_last = float(data[-1, 0])
                 self.ended = False
 

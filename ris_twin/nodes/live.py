@@ -1,4 +1,4 @@
-"""``ris-twin live``: table source, twin and recorder on ROS 2, as three processes or in one.
+"""``ris-twin live``: table source, twin, recorder and viewer on ROS 2, as four processes or in one.
 
 The CLI parses the model and motion options and calls :func:`run_live`; this module adds the live
 options (:func:`add_live_arguments`), starts the nodes, prints alarms as they are raised and a
@@ -12,6 +12,7 @@ import math
 import os
 import re
 import signal
+import sys
 import tempfile
 import threading
 import time
@@ -77,8 +78,31 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
                    help="sensor noise of a simulated test: none, or lab (LVDT 0.05 mm, string pots 0.2 mm, "
                         "accelerometers 0.02 m/s^2 rms)")
     g.add_argument("--name", help="run name (default: motion_scale_direction_timestamp)")
-    g.add_argument("--single-process", action="store_true", help="run the three nodes in this process")
-    g.add_argument("--quiet", action="store_true", help="print only the summary")
+    g.add_argument("--single-process", action="store_true", help="run the nodes in this process")
+    g.add_argument("--quiet", action="store_true", help="print only the summary (no alarms, no live status)")
+    g.add_argument("--view", nargs="?", const="spawn", default=None, type=_view, metavar="spawn|web|URL",
+                   help="stream the scene and plots to Rerun while the test runs: spawn (native viewer, the default "
+                        "of a bare --view), web (web viewer on 127.0.0.1; the URL is printed) or the URL of an open "
+                        "viewer (rerun+http://HOST:PORT/proxy)")
+    g.add_argument("--view-save", metavar="RUN.rrd", type=_rrd, default=None,
+                   help="also save the live Rerun stream to this file (works without --view)")
+
+
+def _view(text: str) -> str:
+    from ris_twin.viz.errors import VizError
+    from ris_twin.viz.live_stream import parse_view
+
+    try:
+        parse_view(text)
+    except VizError as exc:
+        raise argparse.ArgumentTypeError(f"--view {text}: {exc.rule}") from None
+    return text
+
+
+def _rrd(text: str) -> str:
+    if not text.endswith(".rrd"):
+        raise argparse.ArgumentTypeError(f"--view-save {text}: must be a path ending in .rrd")
+    return text
 
 
 NOISE_LEVELS = {
@@ -112,9 +136,11 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
               "scale_percent": float(scale), "duration_s": float(duration or 0.0), "wait_for_subscribers": 2,
               "bag": str(args.replay or ""), "sample_rate_hz": float(args.sample_rate),
               **NOISE_LEVELS[args.noise]}
+    save = str(Path(args.view_save).resolve()) if getattr(args, "view_save", "") else ""
     return {"table_source": source, "twin": {**common, "from_test_info": True, "wait_for_subscribers": 1,
                                              "sample_rate_hz": float(args.sample_rate)},
-            "ris_recorder": {"output": str(bag)}}
+            "ris_recorder": {"output": str(bag)},
+            "viewer": {"view": str(getattr(args, "view", "") or ""), "save": save}}
 
 
 def _recorded_platform(bag: Path, runner: RunnerNode) -> PlatformParams | None:
@@ -183,7 +209,6 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
             for _ in reader.read(raw=True):  # strict: a file cut short or damaged raises after the walk
                 pass
             reader.require([load_contract().topic("table_motion").name])
-    echo = (lambda _s: None) if args.quiet else _echo
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     name = args.name or _run_name(motion, scale_percent, direction_deg, args.replay)
@@ -196,12 +221,73 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         nodes["table_source"].update(run_id=run_id, wait_for_twin=True)
         nodes["twin"].update(run_id=run_id)
         nodes["ris_recorder"].update(run_id=run_id)
+        nodes["viewer"].update(run_id=run_id)
+        status = _StatusLine(quiet=args.quiet)
+        total = _run_length(args, motion, duration) if (args.replay or args.rate == 0) else None
         runner_fn = _run_single if args.single_process else _run_processes
-        code, runner = runner_fn(nodes, tmp, echo, run_id)
+        code, runner = runner_fn(nodes, tmp, status, run_id, (params, float(args.sample_rate), total))
+        status.done()
         if runner is not None:
             _summary(runner, params, bag, _echo)
             runner.destroy_node()
         return code
+
+
+def _run_length(args: argparse.Namespace, motion: GroundMotion | str, duration: float | None) -> float | None:
+    """The run's length in sample time (s), for the status line's progress and ETA; None if unknown."""
+    try:
+        if args.replay:
+            from ris_twin.twin.recorded import scan_run
+
+            scan = scan_run(args.replay)
+            return scan.last["table_motion"] - scan.first["table_motion"]
+        if duration:
+            return float(duration)
+        if isinstance(motion, str):
+            from ris_twin.motion import load_motion
+
+            motion = load_motion(motion)
+        return float(motion.duration)
+    except Exception:  # noqa: BLE001 - progress is a nicety: without it the status has no ETA
+        return None
+
+
+class _StatusLine:
+    """The live status on stdout: rewritten in place (``\r``) on a terminal, a plain line every
+    ``every_s`` otherwise; other lines (alarms, messages) first clear it."""
+
+    PERIOD_S = 0.5
+
+    def __init__(self, *, quiet: bool, every_s: float = 5.0) -> None:
+        self.quiet, self.every_s = quiet, every_s
+        self.tty = sys.stdout.isatty()
+        self.shown = False
+        self.last = -math.inf
+
+    def echo(self, text: str) -> None:
+        if self.quiet:
+            return
+        if self.shown:
+            sys.stdout.write("\r\x1b[K")
+            self.shown = False
+        _echo(text)
+
+    def show(self, line: str) -> None:
+        if self.quiet or not line:
+            return
+        if self.tty:
+            sys.stdout.write("\r" + line + "\x1b[K")
+            sys.stdout.flush()
+            self.shown = True
+        elif time.monotonic() - self.last >= self.every_s:
+            self.last = time.monotonic()
+            _echo(f"live: {line}")
+
+    def done(self) -> None:
+        if self.shown:
+            sys.stdout.write("\n")
+            sys.stdout.flush()
+            self.shown = False
 
 
 class _Stop:
@@ -254,38 +340,81 @@ def _init_free_domain(env: dict[str, str], echo: Any, run_id: str) -> tuple[Cont
     raise LiveError("ROS_DOMAIN_ID", tried, "every domain tried has another live run")
 
 
-def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: str
-                   ) -> tuple[int, RunnerNode | None]:
+def _start_view(nodes: dict[str, dict[str, Any]], echo: Any) -> Any:
+    """``--view spawn|web``: start the Rerun viewer here (so its address is printed) and give the viewer
+    node its URL; the process (None for a URL or no view). A web viewer ends with this process."""
+    mode = nodes["viewer"]["view"]
+    if mode not in ("spawn", "web"):
+        return None
+    from ris_twin.nodes._procs import _death_signal_hook
+    from ris_twin.viz.live_stream import start_viewer
+    from ris_twin.viz.rerun_scene import rerun_binary
+
+    proc, url, say = start_viewer(mode, rerun_bin=rerun_binary(), preexec=_death_signal_hook(os.getpid()))
+    nodes["viewer"]["view"] = url
+    echo(say + ("" if mode == "spawn" else " (it stops with ris-twin live; --view-save keeps the stream)"))
+    return proc
+
+
+def _stop_view(proc: Any) -> None:
+    if proc is not None and "--serve-web" in proc.args and proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(5.0)
+        except Exception:  # noqa: BLE001 - it is killed then
+            proc.kill()
+
+
+def _viewer_figures(viewer: Child, echo: Any) -> None:
+    """Echo the viewer's last ``live view:`` line (what it showed and dropped), if it wrote one."""
+    lines = [ln for ln in viewer.tail(40).splitlines() if "live view: " in ln and "frames" in ln]
+    if lines:
+        echo(lines[-1][lines[-1].index("live view: "):])
+
+
+def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, run_id: str,
+                   run: tuple[PlatformParams, float, float | None]) -> tuple[int, RunnerNode | None]:
+    echo = out.echo
     env = live_env()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ[PROFILE_ENV] = env[PROFILE_ENV]  # this process' own participant on loopback too
     ctx, runner, exe = _init_free_domain(env, echo, run_id)
+    runner.total_s = run[2]
+    runner.start_status(_StatusLine.PERIOD_S, out.show, run[0], run[1])
     stop = _Stop()
-    files = {k: write_params(tmp / f"{k}.yaml", k, v) for k, v in nodes.items()}
-    mod = {"table_source": "table_source", "twin": "twin", "ris_recorder": "recorder"}
+    mod = {"table_source": "table_source", "twin": "twin", "ris_recorder": "recorder", "viewer": "viewer"}
     kids: dict[str, Child] = {}
     code, status, reason = 0, "completed", "the table source finished and the twin processed every sample"
+    view_proc = None
     try:
-        for key in ("ris_recorder", "twin"):
+        view_proc = _start_view(nodes, echo)
+        files = {k: write_params(tmp / f"{k}.yaml", k, v) for k, v in nodes.items()}
+        for key in ("viewer", "ris_recorder", "twin"):  # the viewer first: it imports the most
             kids[key] = Child(mod[key], files[key], tmp / f"{key}.log", env)
         tm, tb = runner.contract.topic("table_motion").name, runner.contract.topic("twin_block").name
         deadline = time.monotonic() + 30.0
         while not stop.flag.is_set() and time.monotonic() < deadline and not (
-                runner.count_subscribers(tm) >= 2 and runner.count_subscribers(tb) >= 2):  # noqa: PLR2004
+                runner.count_subscribers(tm) >= 2 and  # noqa: PLR2004
+                runner.count_subscribers(tb) >= 2 + (kids["viewer"].poll() is None)):  # noqa: PLR2004
             exe.spin_once(timeout_sec=0.05)
         kids["table_source"] = Child("table_source", files["table_source"], tmp / "table_source.log", env)
         echo(f"live: run {run_id[:8]} on domain {env['ROS_DOMAIN_ID']}, recording to {nodes['ris_recorder']['output']}")
         src_code: int | None = None
         end_wait: float | None = None
         dead: str | None = None
+        viewer_down = False
         while not stop.flag.is_set():
             exe.spin_once(timeout_sec=0.05)
+            if not viewer_down and kids["viewer"].poll() is not None:  # the run goes on without its view
+                viewer_down = True
+                echo(f"live: {kids['viewer'].describe()}; the run goes on without it; its log:\n{kids['viewer'].tail()}")
             src_code = kids["table_source"].poll() if src_code is None else src_code
             if src_code is not None and end_wait is None:
                 end_wait = time.monotonic() + (30.0 if src_code == 0 else 1.0)
             if end_wait is not None and (runner.ended or time.monotonic() > end_wait):
                 break
-            dead = next((n for n, k in kids.items() if n != "table_source" and k.poll() is not None), None)
+            dead = next((n for n, k in kids.items() if n not in ("table_source", "viewer") and k.poll() is not None),
+                        None)
             if dead is not None:
                 break
         t_end = time.monotonic() + 0.5
@@ -313,20 +442,26 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_i
         t_end = time.monotonic() + 0.3
         while time.monotonic() < t_end:
             exe.spin_once(timeout_sec=0.05)
-        for key in ("table_source", "twin", "ris_recorder"):
+        for key in ("table_source", "twin", "ris_recorder", "viewer"):
             if key in kids:
                 kids[key].stop()
+        _stop_view(view_proc)
+        if "viewer" in kids:
+            _viewer_figures(kids["viewer"], echo)
         stop.restore()
         exe.shutdown()
         rclpy.try_shutdown(context=ctx)
     return code, runner
 
 
-def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: str
-                ) -> tuple[int, RunnerNode | None]:
+def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, run_id: str,
+                run: tuple[PlatformParams, float, float | None]) -> tuple[int, RunnerNode | None]:
     from ris_twin.nodes.recorder import Recorder
     from ris_twin.nodes.table_source import TableSource
     from ris_twin.nodes.twin import TwinNode
+    from ris_twin.nodes.viewer import ViewerNode
+
+    echo = out.echo
 
     env = live_env()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -335,6 +470,7 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: 
     probe_exe.shutdown()
     runner.destroy_node()
     rclpy.try_shutdown(context=ctx)
+    view_proc = _start_view(nodes, echo)
     files = [str(write_params(tmp / f"{k}.yaml", k, v)) for k, v in nodes.items()]
     argv = ["--ros-args", *[x for f in files for x in ("--params-file", f)]]
     rclpy.init(args=argv, domain_id=int(env["ROS_DOMAIN_ID"]))
@@ -343,8 +479,10 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: 
     code, status, reason = 0, "completed", "the table source finished and the twin processed every sample"
     try:
         runner = RunnerNode(echo, run_id)
-        recorder, twin = Recorder(), TwinNode()
-        made += [runner, recorder, twin]
+        runner.total_s = run[2]
+        runner.start_status(_StatusLine.PERIOD_S, out.show, run[0], run[1])
+        recorder, twin, viewer = Recorder(), TwinNode(), ViewerNode()
+        made += [runner, recorder, twin, viewer]
         for n in made:
             exe.add_node(n)
         source = TableSource()
@@ -374,4 +512,5 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, echo: Any, run_id: 
                 n.destroy_node()
         exe.shutdown()
         rclpy.try_shutdown()
+        _stop_view(view_proc)
     return code, (made[0] if made else None)

@@ -48,7 +48,7 @@ class LiveStatus:
 
     def _reset(self, now: float) -> None:
         self._wall0, self._rows0, self._t_at0 = now, self.rows, self.t_last
-        self._d = (0.0, 0, math.inf)  # (largest |p_i| (m), its bearing (0-based), its lip margin (m))
+        self._d = (-math.inf, 0, math.nan)  # (largest |p_i| (m), its bearing (0-based), its lip margin (m))
         self._a_g = 0.0
 
     def add(self, cols: tuple[str, ...], rows: NDArray[np.float64], now: float) -> None:
