@@ -182,6 +182,10 @@ _LAZY = {
     "view": ("MCAP log -> Rerun recording", "ris_twin.viz", "add_view_arguments", "run_view_cli"),
     "analyze": ("MCAP log -> report (peaks, Table 3.1, measured vs predicted)", "ris_twin.viz",
                 "add_analyze_arguments", "run_analyze_cli"),
+    "import": ("recorded lab test (MAT-file, CSV) + channel map -> MCAP bag in the topic contract",
+               "ris_twin.daq.cli_import", "add_import_arguments", "run_import_cli"),
+    "daq-send": ("stand in for the lab's Simulink model: send a test as UDP datagrams", "ris_twin.daq.cli_send",
+                 "add_daq_send_arguments", "run_daq_send_cli"),
 }
 
 
