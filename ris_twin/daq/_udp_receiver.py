@@ -26,6 +26,7 @@ from ris_twin.daq.udp import (
     Packet,
     SequenceTracker,
 )
+from ris_twin.errors import one_line
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
@@ -64,7 +65,7 @@ class LatencyMeter:
 
     BIN_S = 5e-5
 
-    def __init__(self, warmup_s: float = 2.0, max_s: float = 5.0) -> None:
+    def __init__(self, warmup_s: float = 0.5, max_s: float = 5.0) -> None:
         self.warmup_s = warmup_s
         self.hist = np.zeros(int(max_s / self.BIN_S) + 1, dtype=np.int64)
         self._q: deque[tuple[float, float]] = deque(maxlen=1_000_000)
@@ -134,6 +135,7 @@ class UdpStream:
         self.first_arrival = self.last_arrival = math.nan
         self.t_first = self.t_last = math.nan
         self.error: DaqError | None = None
+        self.internal_errors = 0
         self.lock = threading.Lock()
         self._sock: socket.socket | None = None
         self._thread: threading.Thread | None = None
@@ -203,6 +205,10 @@ class UdpStream:
                 self.error = exc
                 self.log("error", f"refused: {exc}")
                 return
+            except Exception as exc:  # noqa: BLE001 - a bug must not kill the receiver silently, nor print a traceback
+                self.internal_errors += 1
+                if self.internal_errors <= 3:
+                    self.log("error", f"datagram skipped after an internal error: {one_line(exc)}")
 
     def feed(self, payload: bytes, arrival: float) -> None:
         """One datagram (the thread calls this; tests call it directly).

@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 
     from ris_twin.daq.channel_map import ChannelMap
 
-__all__ = ["SentTest", "add_daq_send_arguments", "bag_streams", "run_daq_send_cli", "simulated_streams", "test_raw"]
+__all__ = ["SentTest", "add_daq_send_arguments", "bag_streams", "raw_test", "run_daq_send_cli", "simulated_streams"]
 
 
 def _probability(option: str):  # type: ignore[no-untyped-def]
@@ -154,7 +154,7 @@ def bag_streams(path: str, rate_hz: float) -> tuple[dict[str, NDArray[np.float64
     return out, run.direction_deg, f"bag {path}"
 
 
-def test_raw(cmap: ChannelMap, streams: dict[str, NDArray[np.float64]], direction_deg: float, *, noise_v: float = 0.0,
+def raw_test(cmap: ChannelMap, streams: dict[str, NDArray[np.float64]], direction_deg: float, *, noise_v: float = 0.0,
              seed: int = 0, start_index: int | None = None, label: str = "") -> SentTest:
     """A test's SI streams -> the raw frames the DAQ would send (the map's inverse chain)."""
     t = streams["t"]
@@ -175,7 +175,7 @@ def run_daq_send_cli(args: argparse.Namespace) -> int:
         raise DaqError("--noise-v", args.noise_v, "must be a noise std in [0, 10] V")
     rate = cmap.sample_rate_hz
     streams, deg, label = bag_streams(args.bag, rate) if args.bag else simulated_streams(args, rate)
-    test = test_raw(cmap, streams, deg, noise_v=args.noise_v, seed=args.seed, start_index=args.start_index,
+    test = raw_test(cmap, streams, deg, noise_v=args.noise_v, seed=args.seed, start_index=args.start_index,
                     label=label)
     faults = Faults(drop=args.drop, duplicate=args.duplicate, reorder=args.reorder, seed=args.seed)
     k = args.samples_per_datagram

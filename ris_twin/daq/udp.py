@@ -178,6 +178,7 @@ class DatagramDecoder:
                 body = size - head
                 if body > 0 and body % item == 0:
                     fits.append((counter, dtype, body // item))
+        fits.sort(key=lambda f: (f[0] != self.fmt.counter, f[1] != self.fmt.dtype))
         same_c = [f for f in fits if f[2] % self.c == 0]
         if same_c:
             counter, dtype, _n = same_c[0]

@@ -1,0 +1,162 @@
+"""udp_source parameters (one table, with descriptions and ranges) and the frozen config they become;
+:func:`live_udp_params` gives them from ``ris-twin live --source udp`` options.
+
+The parameter file ``msg_config/params/udp_source.yaml`` is generated from :data:`UDP_PARAMS`
+(``python -m ris_twin.nodes._udp_config``).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass, fields
+from typing import Any
+
+from ris_twin.errors import RisTwinError
+from ris_twin.model import PlatformParams
+from ris_twin.motion import parse_direction
+from ris_twin.nodes._config import _PLATFORM, platform_from
+from ris_twin.nodes._params import NodeConfigError, ParamSpec
+
+__all__ = ["UDP_PARAMS", "UdpConfig", "live_udp_params"]
+
+UDP_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("map", "", "channel map YAML (msg_config/daq/*.yaml); empty = the thesis' 11 channels "
+              "(msg_config/daq/thesis_11ch.yaml)", read_only=True),
+    ParamSpec("bind", "127.0.0.1", "address the UDP socket binds to; any other than 127.0.0.1 (e.g. the "
+              "lab NIC's, or 0.0.0.0) must be given explicitly", read_only=True),
+    ParamSpec("port", 25000, "UDP port the DAQ sends to; 0 = a free port (logged, in test_info)", 0, 65535,
+              read_only=True),
+    ParamSpec("block_size", 64, "samples per published block", 1, 65536, read_only=True),
+    ParamSpec("samples_per_datagram", 0, "samples k every datagram must hold; 0 = any whole number of frames",
+              0, 8192, read_only=True),
+    ParamSpec("reorder_window", 4, "datagrams held after a missing one before its samples count as lost "
+              "(reordered datagrams within it are put back in order)", 0, 1024, read_only=True),
+    ParamSpec("reorder_timeout_s", 0.02, "a missing datagram is given up after this long (s, wall) even when "
+              "no more datagrams arrive", 0.0, 10.0, read_only=True),
+    ParamSpec("restart_back_s", 0.5, "a counter this far (s of samples) behind = the Simulink model restarted: "
+              "the run segment ends", 0.01, 3600.0, read_only=True),
+    ParamSpec("refuse_after", 16, "this many malformed datagrams before any good one = the map does not fit "
+              "the stream: refused with the field named, exit 1", 1, 1000000, read_only=True),
+    ParamSpec("silence_s", 1.0, "no datagram for this long (s, wall) after streaming started raises the daq "
+              "alarm", 0.01, 3600.0),
+    ParamSpec("idle_end_s", 0.0, "no datagram for this long (s, wall) after streaming started ends the run "
+              "(end marker, status finished, exit 0); 0 = run until stopped", 0.0, 1e6, read_only=True),
+    ParamSpec("motion", "daq", "what the lab runs, for /ris/test_info (a label)", read_only=True),
+    ParamSpec("scale_percent", 100.0, "the motion's scale, for /ris/test_info (%)", 0.0, 1000.0, read_only=True),
+    ParamSpec("run_id", "", "the run's id, announced on /ris/test_info and carried by every block; empty = a "
+              "new one", read_only=True),
+    *(s for s in _PLATFORM if s.name != "sample_rate_hz"),  # the rate is the channel map's
+)
+
+
+@dataclass(frozen=True, slots=True)
+class UdpConfig:
+    """udp_source parameters (see UDP_PARAMS for meaning and range)."""
+
+    map: str
+    bind: str
+    port: int
+    block_size: int
+    samples_per_datagram: int
+    reorder_window: int
+    reorder_timeout_s: float
+    restart_back_s: float
+    refuse_after: int
+    silence_s: float
+    idle_end_s: float
+    motion: str
+    scale_percent: float
+    run_id: str
+    preset: str
+    cabinets: int
+    ecc_x: float
+    ecc_y: float
+    direction: str
+
+    def __post_init__(self) -> None:
+        if not self.bind.strip():
+            raise NodeConfigError("bind", self.bind, "must be an IPv4 address of this host (default 127.0.0.1)")
+        if self.run_id:
+            from ris_twin.io import sample_label
+
+            try:
+                sample_label(self.run_id)
+            except RisTwinError as exc:
+                raise NodeConfigError("run_id", self.run_id, exc.rule) from None
+        self.direction_deg  # noqa: B018  (raises naming 'direction')
+        self.platform  # noqa: B018
+
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> UdpConfig:
+        """Build from parameter values by name (extra names ignored), validated."""
+        return cls(**{f.name: values[f.name] for f in fields(cls)})
+
+    @property
+    def direction_deg(self) -> float:
+        """The loading direction in degrees."""
+        return parse_direction(self.direction, "direction")
+
+    @property
+    def platform(self) -> PlatformParams:
+        """The platform model."""
+        return platform_from(self.preset, self.cabinets, self.ecc_x, self.ecc_y)
+
+    def settings(self) -> Any:
+        """The receiver's StreamSettings."""
+        from ris_twin.daq._udp_receiver import StreamSettings
+
+        return StreamSettings(bind=self.bind, port=self.port, block_size=self.block_size,
+                              samples_per_datagram=self.samples_per_datagram, reorder_window=self.reorder_window,
+                              reorder_timeout_s=self.reorder_timeout_s, restart_back_s=self.restart_back_s,
+                              refuse_after=self.refuse_after)
+
+
+def live_udp_params(args: argparse.Namespace, *, preset: str, direction: str, block_size: int,
+                    run_id: str = "") -> dict[str, Any]:
+    """The udp_source parameters of ``ris-twin live --source udp``.
+
+    Args:
+        args: live's options; read here: ``udp_port`` (int, default 25000), ``udp_map`` (path or None),
+            ``udp_bind`` (address, default 127.0.0.1), ``motion``, ``scale``.
+        preset: the platform preset file live wrote (as for table_source). direction: the direction text.
+        block_size: samples per block (live's --block-ms x the map's rate).
+        run_id: the run's id.
+    """
+    return {"map": str(getattr(args, "udp_map", None) or ""), "bind": str(getattr(args, "udp_bind", None) or "127.0.0.1"),
+            "port": int(getattr(args, "udp_port", None) or 25000), "block_size": int(block_size),
+            "motion": str(getattr(args, "motion", "daq")), "scale_percent": float(getattr(args, "scale", 100.0)),
+            "preset": preset, "direction": direction, "run_id": run_id}
+
+
+def _yaml() -> str:
+    """The parameter file, in the layout of tools/params_files.py (value, description, range)."""
+    import json
+
+    def value(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return ".nan" if math.isnan(v) else repr(v)
+        return json.dumps(v) if isinstance(v, str) else str(v)
+
+    lines = ["# udp_source parameters (ros2 run ris_twin udp_source --ros-args --params-file this.yaml).",
+             "# Meaning and ranges: docs/daq.md and `ros2 param describe /udp_source <name>`.",
+             "udp_source:", "  ros__parameters:"]
+    for s in UDP_PARAMS:
+        rng = "" if s.lo is None or s.hi is None else f"  [{s.lo:g}, {s.hi:g}]"
+        lines.append(f"    {s.name}: {value(s.default)}    # {s.description}{rng}")
+    return "\n".join(lines) + "\n"
+
+
+def _table() -> str:
+    """The docs/daq.md parameter table."""
+    rows = ["| name | default | range | runtime | meaning |", "|---|---|---|---|---|"]
+    for s in UDP_PARAMS:
+        rng = "" if s.lo is None or s.hi is None else f"[{s.lo:g}, {s.hi:g}]"
+        rows.append(f"| `{s.name}` | `{s.default!r}` | {rng} | {'no' if s.read_only else 'yes'} | {s.description} |")
+    return "\n".join(rows) + "\n"
+
+
+if __name__ == "__main__":
+    sys.stdout.write(_table() if sys.argv[1:] == ["--table"] else _yaml())

@@ -1,0 +1,169 @@
+"""The UDP source node: the lab DAQ's Simulink datagrams in, the contract's input blocks out (beside table_source)."""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.task import Future
+from std_msgs.msg import Float64MultiArray, String
+
+from ris_twin.daq import load_channel_map
+from ris_twin.daq._udp_receiver import UdpStream
+from ris_twin.errors import RisTwinError, one_line
+from ris_twin.io import block_run, fill_float64_multiarray, load_contract
+from ris_twin.nodes._messages import alarm_array
+from ris_twin.nodes._params import declare
+from ris_twin.nodes._qos import qos_profile
+from ris_twin.nodes._udp_config import UDP_PARAMS, UdpConfig
+from ris_twin.nodes._watchdog import install_parent_watchdog
+from ris_twin.twin import AlarmEvent
+from ris_twin.twin.run_identity import new_id, origin_fields
+from ris_twin.twin.test_info import info_json, with_fields
+
+
+class UdpSource(Node):
+    """Publishes the blocks the receiver thread assembles; a 10-Hz timer runs status, alarms and the idle end."""
+
+    def __init__(self) -> None:
+        super().__init__("udp_source")
+        self.contract = c = load_contract()
+        self.cfg = cfg = UdpConfig.from_values(declare(self, UDP_PARAMS))
+        self.cmap = cmap = load_channel_map(cfg.map or None)
+        self.done, self.exit_code, self._lock = Future(), 0, threading.Lock()
+        self.run_id, self.instance, self.segment = cfg.run_id or new_id(), new_id(), 0
+        self.pubs = {k: self.create_publisher(Float64MultiArray, c.topic(k).name, qos_profile(c.topic(k)))
+                     for k in cmap.keys}
+        self.info_pub = self.create_publisher(String, c.topic("test_info").name, qos_profile(c.topic("test_info")))
+        self.alarm_pub = self.create_publisher(DiagnosticArray, c.topic("alarms").name, qos_profile(c.topic("alarms")))
+        self.stream = UdpStream(cmap, cfg.direction_deg, cfg.settings(), on_blocks=self._publish,
+                                on_restart=self._restarted, log=self._log)
+        self.port = self.stream.open()
+        fmt = cmap.datagram
+        daq = {"map": cmap.name, "map_file": cmap.source, "channels": cmap.n_channels, "bind": cfg.bind,
+               "port": self.port, "dtype": fmt.dtype, "byte_order": fmt.byte_order, "counter": fmt.counter,
+               "counter_unit": fmt.counter_unit}
+        info = info_json(cfg.platform, direction_deg=cfg.direction_deg, sample_rate_hz=cmap.sample_rate_hz,
+                         motion=cfg.motion, scale_percent=cfg.scale_percent, status="starting", source="udp",
+                         extra={"streams": list(cmap.keys), "block_size": cfg.block_size, "daq": daq})
+        self._info = with_fields(info, run_id=self.run_id, **origin_fields(self.get_name(), self.instance))
+        self._set_status("starting")
+        self._alarm: tuple[int, str] = (-1, "")
+        self._alarm_wall = self._started = 0.0
+        tw = c.topic("twin_block")
+        self.create_subscription(Float64MultiArray, tw.name, self._on_twin, qos_profile(tw))
+        self.create_timer(0.1, self._tick)
+        install_parent_watchdog(self)
+        self.stream.start()
+        self.get_logger().info(f"udp source: run {self.run_id[:8]}, listening on {cfg.bind}:{self.port} for "
+                               f"{self.stream.decoder.layout()} at {cmap.sample_rate_hz:g} Hz (map {cmap.name}); "
+                               f"streams {list(cmap.keys)}, {cfg.block_size} samples per block")
+
+    def _set_status(self, status: str, **fields: object) -> None:
+        with self._lock:
+            self._info = with_fields(self._info, status=status, **fields)
+            self.info_pub.publish(String(data=self._info))
+
+    def _log(self, level: str, text: str) -> None:
+        log = self.get_logger()  # one call site per severity (rclpy refuses to change it at a call site)
+        if level == "error":
+            log.error(text)
+        elif level == "warning":
+            log.warning(text)
+        else:
+            log.info(text)
+
+    def _publish(self, blocks: dict[str, tuple[tuple[str, ...], np.ndarray]]) -> None:
+        for key, (cols, data) in blocks.items():
+            self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data, run=self.run_id))
+
+    def _restarted(self) -> None:
+        """A new source instance: the twin ends the run segment (as for a restarted table source)."""
+        self.instance, self.segment = new_id(), self.segment + 1
+        self._set_status("running", instance=self.instance, segment=self.segment)
+
+    def _on_twin(self, msg: Float64MultiArray) -> None:
+        k, c = (msg.layout.dim[0].size, msg.layout.dim[1].size) if len(msg.layout.dim) == 2 else (0, 0)
+        if k and len(msg.data) >= k * c and block_run(msg) == self.run_id:
+            self.stream.latency.output(msg.data[(k - 1) * c], time.monotonic())
+
+    def _tick(self) -> None:
+        if self.done.done():
+            return
+        now, s = time.monotonic(), self.stream
+        if not self._started and s.counts.datagrams:
+            self._started = now
+            self._set_status("running", t_start=s.t_first)
+        self._publish_alarm(now)
+        if s.error is not None:
+            self.exit_code = 1
+            self.finish("failed", reason=str(s.error))
+        elif self._started and self.cfg.idle_end_s and now - s.last_arrival > self.cfg.idle_end_s:
+            self.get_logger().info(f"no datagram for {now - s.last_arrival:.1f} s: the run ends")
+            self.finish("finished")
+
+    def _publish_alarm(self, now: float, *, force: bool = False) -> None:
+        s = self.stream
+        level, text, values = s.health(now, self.cfg.silence_s) if self._started else (0, "waiting for the DAQ", {})
+        if s.error is not None:
+            level, text = 2, f"refused: {s.error}"
+        if force or (level, text.split(":")[0]) != self._alarm or now - self._alarm_wall >= 1.0:
+            if level != self._alarm[0] and level > 0:
+                self.get_logger().warning(f"daq alarm: {text}")
+            self._alarm, self._alarm_wall = (level, text.split(":")[0]), now
+            ev = AlarmEvent("daq", level, s.t_last, text, values)
+            self.alarm_pub.publish(alarm_array(s.t_last, {"daq": ev}, self.run_id))
+
+    def finish(self, status: str, **fields: object) -> None:
+        """Stop receiving, publish what is buffered and the end markers, the final status and alarm."""
+        if self.done.done():
+            return
+        self.stream.stop()
+        for key, pub in self.pubs.items():
+            cols = self.contract.topic(key).columns or ("t",)
+            pub.publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols))), run=self.run_id))
+        s = self.stream
+        self._set_status(status, t_last=s.t_last, daq_counts=s.counts.as_dict(), latency=s.latency.summary(), **fields)
+        self._publish_alarm(time.monotonic(), force=True)
+        for pub in self.pubs.values():  # bounded: a dead subscriber never holds the source
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+        self.get_logger().info(f"{status}: {s.counts.samples} samples, last t = {s.t_last:.6f} s; counts "
+                               f"{s.counts.as_dict()}; arrival -> twin output {s.latency.summary()}")
+        self.done.set_result(True)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Receive until the idle end (exit 0), a refused map or a bad parameter (exit 1), or a signal."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = UdpSource()
+        rclpy.spin_until_future_complete(node, node.done)
+        return node.exit_code
+    except (RisTwinError, ParameterException) as exc:
+        rclpy.logging.get_logger("udp_source").error(f"cannot start: {' '.join(str(exc).split())}")
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException, SystemExit):
+        return 0
+    except Exception as exc:  # noqa: BLE001 - one line for the user, never a traceback
+        rclpy.logging.get_logger("udp_source").fatal(f"udp source stopped by an internal error: {one_line(exc)}")
+        return 1
+    finally:
+        if node is not None:
+            try:
+                node.finish("finished") if rclpy.ok() else node.stream.stop()
+            except Exception:  # noqa: BLE001 - shutting down: the socket is closed either way
+                node.stream.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
