@@ -79,8 +79,7 @@ def _load_v5(path: Path) -> dict[str, Any]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             raw = sio.loadmat(str(path), struct_as_record=False, squeeze_me=False, chars_as_strings=True)
-    except (ValueError, TypeError, NotImplementedError, OSError, KeyError, IndexError, OverflowError,
-            MemoryError, EOFError) as exc:
+    except Exception as exc:  # noqa: BLE001 - whatever scipy raises on a damaged file (MatReadError, ValueError, ...)
         raise DaqError("recording", str(path), f"cannot be read as a MAT-file ({_first_line(exc)})") from None
     out: dict[str, Any] = {}
     for name, value in raw.items():
@@ -138,7 +137,7 @@ def _load_h5(path: Path) -> dict[str, Any]:
     try:
         with h5py.File(path, "r") as f:
             return {name: _from_h5(f, f[name]) for name in f if not name.startswith("#")}
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - whatever h5py raises on a damaged file
         raise DaqError("recording", str(path), f"cannot be read as a MAT-file v7.3 ({_first_line(exc)})") from None
 
 

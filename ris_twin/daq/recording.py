@@ -150,24 +150,27 @@ def check_time(t: NDArray[np.float64], where: str, src: str, row: Callable[[int]
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
         raise DaqError(f"{where} {row(int(bad[0]))}", float(t[bad[0]]), "every time stamp must be finite", src)
+    tol = time_tolerance(t)
+    span = float(t[-1] - t[0])
+    if span > 0 and tol >= 0.1 * span / (n - 1):
+        raise DaqError(where, f"step {span / (n - 1):.6g} s", f"is printed too coarsely to resolve it (stamps up to "
+                       f"{float(np.max(np.abs(t))):.6g} s at {SIG_DIGITS} significant digits: +-{tol:.2g} s); print "
+                       "the time with more digits, or leave it out and give --rate", src)
     steps = np.diff(t)
     back = np.flatnonzero(steps <= 0)
     if back.size:
         i = int(back[0]) + 1
-        raise DaqError(f"{where} {row(i)}", float(t[i]), f"time must increase: {row(i - 1)} is {t[i - 1]!r}", src)
-    tol = time_tolerance(t)
+        hint = (f" (a repeated stamp: is the time printed with fewer than {SIG_DIGITS} significant digits? Print more, "
+                "or leave it out and give --rate)") if t[i] == t[i - 1] else ""
+        raise DaqError(f"{where} {row(i)}", float(t[i]), f"time must increase: {row(i - 1)} is {float(t[i - 1])!r}"
+                       f"{hint}", src)
     med = float(np.median(steps))
-    if tol >= 0.1 * med:
-        raise DaqError(where, f"step {med:.6g} s", f"is printed too coarsely to resolve it (stamps up to "
-                       f"{float(np.max(np.abs(t))):.6g} s at {SIG_DIGITS} significant digits: +-{tol:.2g} s); print "
-                       "the time with more digits, or leave it out and give --rate", src)
     off = np.flatnonzero(np.abs(steps - med) > tol)
     if off.size:
         i = int(off[0]) + 1
         raise DaqError(f"{where} {row(i)}", float(t[i]), f"time is not uniform: the step from {row(i - 1)} is "
                        f"{steps[i - 1]:.9g} s, the median step {med:.9g} s (tolerance {tol:.2g} s, "
                        f"{SIG_DIGITS} significant digits)", src)
-    span = float(t[-1] - t[0])
     h = span / (n - 1)
     rel = (tol / 2.0) / span  # the mean step's precision, relative
     rate = 1.0 / h
