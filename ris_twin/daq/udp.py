@@ -332,7 +332,7 @@ class BlockAssembler:
             raise DaqError("block_size", block_size, "must be an integer >= 1 (samples per block)", cmap.source)
         self.map, self.direction_deg, self.block_size = cmap, float(direction_deg), block_size
         self.zeroing = Zeroing(cmap, direction_deg)
-        self._idx: list[NDArray[np.float64]] = []
+        self._idx: list[tuple[int, int] | NDArray[np.float64]] = []  # (first index, k) per packet, or indices
         self._raw: list[NDArray[np.float64]] = []
         self._n = 0
 
@@ -343,22 +343,26 @@ class BlockAssembler:
 
     def push(self, p: Packet) -> list[Blocks]:
         """One released packet; the blocks it completes (each: key -> (columns, (n, c)))."""
-        i0 = int(p.index)  # type: ignore[arg-type]
-        self._idx.append(np.arange(i0, i0 + p.k, dtype=np.float64))
+        self._idx.append((int(p.index), p.k))  # type: ignore[arg-type]
         self._raw.append(p.frames)
         self._n += p.k
         if self._n < self.block_size:
             return []
-        idx, raw = np.concatenate(self._idx), np.concatenate(self._raw)
+        idx, raw = self._indices(), np.concatenate(self._raw)
         m = (self._n // self.block_size) * self.block_size
-        self._idx, self._raw, self._n = [idx[m:]], [raw[m:]], self._n - m
+        rest = self._n - m
+        self._idx, self._raw, self._n = ([idx[m:]], [raw[m:]], rest) if rest else ([], [], 0)
         return self._split(self.zeroing.push(idx[:m] / self.map.sample_rate_hz, raw[:m]))
+
+    def _indices(self) -> NDArray[np.float64]:
+        return np.concatenate([np.arange(x[0], x[0] + x[1], dtype=np.float64) if isinstance(x, tuple) else x
+                               for x in self._idx])
 
     def flush(self) -> list[Blocks]:
         """Everything buffered, as blocks (the last one shorter); the zero restarts with the next sample."""
         out: list[Blocks] = []
         if self._n:
-            idx, raw = np.concatenate(self._idx), np.concatenate(self._raw)
+            idx, raw = self._indices(), np.concatenate(self._raw)
             out += self._split(self.zeroing.push(idx / self.map.sample_rate_hz, raw))
         out += self._split(self.zeroing.flush())
         self._idx, self._raw, self._n = [], [], 0

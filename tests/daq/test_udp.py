@@ -215,12 +215,14 @@ def test_blocks_have_block_size_and_stamps_from_counter(cmap) -> None:  # type: 
     dec = DatagramDecoder(cmap)
     out = []
     for d in datagrams(cmap.datagram, raw, 7, first_index=4096):
-        out += asm.push(dec.decode(d.payload, 123.0))  # type: ignore[arg-type]
+        if d.seq != 20:  # a gap inside a block and in a block's carried-over rest
+            out += asm.push(dec.decode(d.payload, 123.0))  # type: ignore[arg-type]
     out += asm.flush()
     sizes = [b["table_motion"][1].shape[0] for b in out]
-    assert sizes[:-1] == [64] * (len(sizes) - 1) and sum(sizes) == 1000
+    assert sizes[:-1] == [64] * (len(sizes) - 1) and sum(sizes) == 993
     t = np.concatenate([b["table_motion"][1][:, 0] for b in out])
-    assert np.array_equal(t, (4096 + np.arange(1000)) / 4096.0)
+    kept = np.r_[0:140, 147:1000]
+    assert np.array_equal(t, (4096 + kept) / 4096.0)
     assert set(out[0]) == set(cmap.keys)
 
 
