@@ -21,3 +21,5 @@ twin:
     checkpoint_dir: ""    # folder of the state checkpoints a restarted twin resumes from; empty = $XDG_STATE_HOME/ris_twin/checkpoints, 'none' = no checkpoints
     start_timeout_s: 5.0    # no sample this long after the run was announced raises 'no input since start' (s, wall time)  [0.1, 3600]
     info_wait_s: 2.0    # blocks of a run wait this long for its /ris/test_info (s, wall time)  [0, 60]
+    wait_for_subscribers: 0    # hold the input until /ris/twin/block has this many subscribers (the recorder: a restarted twin's publisher matches late)  [0, 100]
+    subscriber_wait_s: 5.0    # hold the input for at most this long for those subscribers (s)  [0, 60]

@@ -85,6 +85,10 @@ TWIN_PARAMS: tuple[ParamSpec, ...] = (
               "start' (s, wall time)", 0.1, 3600.0),
     ParamSpec("info_wait_s", 2.0, "blocks of a run wait this long for its /ris/test_info (s, wall time)", 0.0, 60.0,
               read_only=True),
+    ParamSpec("wait_for_subscribers", 0, "hold the input until /ris/twin/block has this many subscribers (the "
+              "recorder: a restarted twin's publisher matches late)", 0, 100, read_only=True),
+    ParamSpec("subscriber_wait_s", 5.0, "hold the input for at most this long for those subscribers (s)", 0.0, 60.0,
+              read_only=True),
 )
 
 
@@ -200,6 +204,8 @@ class TwinNodeConfig(_Common):
     checkpoint_dir: str
     start_timeout_s: float
     info_wait_s: float
+    wait_for_subscribers: int
+    subscriber_wait_s: float
 
     def __post_init__(self) -> None:
         self._check_common()

@@ -17,6 +17,7 @@ from ris_twin.io import BlockError, block_run, decode_block, fill_float64_multia
 from ris_twin.nodes import _messages as m
 from ris_twin.nodes._coalesce import Coalescer
 from ris_twin.nodes._config import TWIN_PARAMS, TwinNodeConfig
+from ris_twin.nodes._gate import OutputGate
 from ris_twin.nodes._params import declare, on_set
 from ris_twin.nodes._qos import qos_profile
 from ris_twin.nodes._watchdog import install_parent_watchdog
@@ -43,6 +44,8 @@ class TwinNode(Node):
         self.batch = Coalescer()
         self.pubs = {k: self.create_publisher(t, self.contract.topic(k).name, qos_profile(self.contract.topic(k)))
                      for k, t in OUTPUTS.items()}
+        self.gate = OutputGate(self.pubs["twin_block"].get_subscription_count, self.cfg.wait_for_subscribers,
+                               self.cfg.subscriber_wait_s)
         for key in INPUTS:
             spec = self.contract.topic(key)
             self.create_subscription(Float64MultiArray, spec.name, lambda msg, k=key: self._on_block(k, msg),
@@ -83,6 +86,27 @@ class TwinNode(Node):
         self._announce()
 
     def _on_block(self, key: str, msg: Float64MultiArray) -> None:
+        if self.gate.open:
+            self._block(key, msg)
+        else:
+            self.gate.hold((key, msg))
+            self._open_gate()
+
+    def _open_gate(self) -> None:
+        items = self.gate.check()
+        if self.gate.open and self.gate.timed_out:
+            self.gate.timed_out = False
+            self.core.warn_health(f"/ris/twin/block has {self.pubs['twin_block'].get_subscription_count()} of "
+                                  f"{self.gate.count} subscribers after {self.gate.waited_s:.1f} s: its first outputs "
+                                  "may be lost to the missing ones (the recorder?)",
+                                  {"subscribers": str(self.gate.count)})
+        if items:
+            self.get_logger().info(f"/ris/twin/block has {self.pubs['twin_block'].get_subscription_count()} "
+                                   f"subscribers after {self.gate.waited_s:.2f} s: {len(items)} input blocks released")
+        for item in items:
+            self._block(*item)
+
+    def _block(self, key: str, msg: Float64MultiArray) -> None:
         try:
             cols, data = decode_block(msg, source=self.contract.topic(key).name)
         except BlockError as exc:
@@ -141,6 +165,9 @@ class TwinNode(Node):
             self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status, self.core.run_id))
 
     def _tick(self) -> None:
+        if not self.gate.open:  # no liveness alarms while the input waits for the outputs' subscribers
+            self._open_gate()
+            return
         self._publish(self.core.poll(self.expected), flush=True)
         out = self.core.latest
         if out is None or not self._dirty:

@@ -57,6 +57,19 @@ class InputAligner:
         self._buf[key] = np.vstack([self._buf[key], rows])
 
     @property
+    def pending_span(self) -> float:
+        """Stamp span (s) of the table-motion rows waiting for their sensor rows (0 when none)."""
+        table = self._buf["table_motion"]
+        return float(table[-1, 0] - table[0, 0]) if table.shape[0] > 1 else 0.0
+
+    def lagging(self, expected: Sequence[str]) -> list[str]:
+        """The expected sensors with no row at or after the oldest waiting table row."""
+        table = self._buf["table_motion"]
+        if table.shape[0] == 0:
+            return []
+        return [k for k in expected if not (self._buf[k].shape[0] and self._buf[k][-1, 0] >= table[0, 0])]
+
+    @property
     def pending(self) -> int:
         """Table-motion rows waiting for their sensor rows."""
         return int(self._buf["table_motion"].shape[0])

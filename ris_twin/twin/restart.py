@@ -9,6 +9,11 @@ The first block a twin instance sees of a run decides it (docs/twin.md, "The liv
 | later (samples missed), string pots present | the measured pose over ``POSE_WINDOW_S`` | ERROR, ``uncertain_from`` |
 | later, no string pots | rest | ERROR, predictions invalid |
 
+A restarted twin's subscriptions match the publishers one topic at a time, so its first blocks can come
+without the string pots of a run that has them (seen: 1 in ~8 restarts, up to 3 s late). When the run
+announces string pots, the start waits for them for up to ``POSE_WAIT_S`` of stamps (those samples are
+lost, and counted in ``lost_s``) instead of starting from rest.
+
 ROS-free; :class:`StartPlan` is driven by the session block by block.
 """
 from __future__ import annotations
@@ -28,7 +33,10 @@ if TYPE_CHECKING:
     from ris_twin.twin.checkpoint import Checkpoint
     from ris_twin.twin.engine import TwinEngine
 
-__all__ = ["POSE_WINDOW_S", "StartEvent", "StartPlan"]
+__all__ = ["POSE_WAIT_S", "POSE_WINDOW_S", "StartEvent", "StartPlan"]
+
+POSE_WAIT_S = 5.0
+"""A start from the measured pose waits this long (s of stamps) for the string pots of a run that has them."""
 
 POSE_WINDOW_S = 0.2
 """A start from the measured pose fits this much of it first (s): see TwinEngine.state_from_pose
@@ -60,11 +68,14 @@ class StartPlan:
     run_id: str
     rate_hz: float
     gap_factor: float
+    pots_expected: bool = False
+    """The run has string pots (its test_info says so): wait for them rather than start from rest."""
     floor: float = -np.inf
     """Stamps at or before this are an overlap to drop silently (a rewound source)."""
     _window: list[InputBlock] | None = None
     _what: str = ""
     _since: float = 0.0
+    _wait_from: float | None = None
     _offsets: NDArray[np.float64] | None = field(default=None)
 
     @property
@@ -96,19 +107,33 @@ class StartPlan:
                       f"t = {since:.6f} s" if ck is not None else
                       f"the twin joined run {run} late: {lost:.3f} s after its start at t = {since:.6f} s")
         self._since = since
-        if block.string_pots is not None and eng.cfg.layout is not None:
+        if eng.cfg.layout is not None and (block.string_pots is not None or self.pots_expected):
             self._offsets = None if ck is None else ck.state[6:] - eng.midway_balls(ck.state)
             self._window = []
             return self.more(block)
         return block, self._rest(t1, "no measured pose (no string pots)")
 
+    def _none(self, block: InputBlock) -> InputBlock:
+        return select_rows(block, np.zeros(block.t.shape[0], dtype=bool))
+
     def more(self, block: InputBlock) -> tuple[InputBlock, StartEvent | None]:
         """Collect POSE_WINDOW_S of measured poses, then start at the window's last sample."""
         assert self._window is not None  # noqa: S101
+        if block.string_pots is None:  # the pots' subscription has not matched yet: wait (bounded), or rest
+            fin = block.t[np.isfinite(block.t)]
+            if fin.size == 0:
+                return self._none(block), None
+            t1 = float(fin[0])
+            self._window = []
+            self._wait_from = t1 if self._wait_from is None else self._wait_from
+            if t1 - self._wait_from < POSE_WAIT_S:
+                return self._none(block), None
+            self._window = None
+            return block, self._rest(t1, f"no string pots for {POSE_WAIT_S:g} s of samples (no measured pose)")
         self._window.append(block)
         n = sum(b.t.shape[0] for b in self._window)
         if n / self.rate_hz < POSE_WINDOW_S:
-            return select_rows(block, np.zeros(block.t.shape[0], dtype=bool)), None
+            return self._none(block), None
         win, self._window = concat_blocks(self._window), None
         start = self.engine.state_from_pose(win, self._offsets)
         if start is None:

@@ -57,6 +57,9 @@ __all__ = ["END_OF_RUN", "SESSION_KINDS", "SessionConfig", "TwinCore"]
 _log = logging.getLogger(__name__)
 
 HOLD_S = 0.25
+SENSOR_LAG_S = 2.0
+"""Table rows wait at most this long (s of stamps) for an expected sensor stream; then they go on without it
+(health WARN naming it): a sensor stream that stops must not stall the twin."""
 """Table rows wait at most this long (wall time) for their sensor rows."""
 
 SESSION_KINDS = ("restart", "foreign_run")
@@ -287,6 +290,12 @@ class TwinCore:
             self.bad_block(str(exc))
             return out
         out += self._drain(expected, force=False)
+        if self._aligner.pending_span > SENSOR_LAG_S:
+            late = self._aligner.lagging(expected)
+            if late and not (self._health is not None and "late by" in self._health.message):
+                self._set_health(WARN, f"{', '.join(late)} late by more than {SENSOR_LAG_S:g} s of samples: "
+                                       "twinning without them", {"streams": ",".join(late)})
+            out += self._drain(expected, force=True)
         self.last_input_wall = self._clock()  # idle time counts from when the twin could take input again
         return out
 
@@ -332,6 +341,10 @@ class TwinCore:
             self._event("foreign_run", OK, f"no foreign message for {FOREIGN_CLEAR_S:g} s "
                                            f"({sum(self._foreign.values())} dropped)", {})
         return out
+
+    def warn_health(self, why: str, values: dict[str, str]) -> None:
+        """A node-side fault the session cannot see (outputs without their subscribers): health WARN."""
+        self._set_health(WARN, why, values)
 
     def bad_block(self, why: str) -> None:
         """A block that could not be decoded or aligned: health error, the stream goes on."""
@@ -466,7 +479,8 @@ class TwinCore:
         """This twin instance's start in the run (restart.StartPlan), block by block."""
         if self._plan is None:
             self._first = False
-            self._plan = StartPlan(self.engine, self.run_id, self._rate, self.cfg.alarms.gap_factor)
+            self._plan = StartPlan(self.engine, self.run_id, self._rate, self.cfg.alarms.gap_factor,
+                                   pots_expected="string_pots" in self._expected)
             t_start = (self.run_doc or {}).get("t_start")
             t_start = float(t_start) if isinstance(t_start, (int, float)) else None
             block, ev = self._plan.first(block, self._load_checkpoint(), t_start)

@@ -18,6 +18,7 @@ from rclpy.node import Node
 
 from ris_twin.io import decode_block, load_contract
 from ris_twin.nodes._qos import qos_profile
+from ris_twin.twin.supervision import PARENT_PID_ENV
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -38,7 +39,9 @@ def start_node(name: str, domain: int, params: dict[str, Any] | None = None, log
     for k, v in (params or {}).items():
         cmd += ["-p", f"{k}:={_arg(v)}"]
     out = open(log, "wb") if log else subprocess.DEVNULL  # noqa: SIM115
-    return subprocess.Popen(cmd, env=ros_env(domain), stdout=out, stderr=subprocess.STDOUT, cwd=REPO)
+    # a node outlives a killed pytest otherwise, and cross-talks with the next run of the test on its domain
+    env = {**ros_env(domain), PARENT_PID_ENV: str(os.getpid())}
+    return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, cwd=REPO)
 
 
 def _arg(v: Any) -> str:

@@ -235,3 +235,38 @@ def test_too_many_blocks_waiting_for_test_info_is_an_error_not_a_silent_loss(tes
         core.push("table_motion", COLS["table_motion"], data + np.eye(1, 5)[0] * i, [], RUN)
     st = core.status["health"]
     assert st.level == 2 and f"{MAX_HELD} blocks of run" in st.message
+
+
+def test_a_restarted_twin_whose_string_pots_match_late_waits_for_them(tmp_path: Path, test_run) -> None:  # type: ignore[no-untyped-def]
+    """A restarted twin's string-pot subscription matched up to 3 s after its table motion's (1 restart in ~8):
+    it started from rest although the run has string pots. It now drops the samples without pots (they are
+    lost, and counted) and starts from the measured pose at the first pots."""
+    blocks = list(test_run.blocks(16))
+    a, _ = _core(tmp_path)
+    a.test_info(_info(test_run.params))
+    _push_all(a, blocks[:300])
+    a.save_checkpoint()
+    b, _ = _core(tmp_path)
+    b.test_info(_info(test_run.params, streams=["table_motion", "string_pots", "platform_accel"]))
+    late = [InputBlock(x.t, x.d, x.a) for x in blocks[500:560]]  # 0.94 s without the pots
+    assert _push_all(b, late) == []  # held: the run's pots are expected
+    rows = _rows(_push_all(b, blocks[560:]))
+    st = b.status["restart"]
+    assert st.level == 2 and "measured platform pose" in st.message, st.message
+    t0 = float(st.values["uncertain_from"])
+    assert rows[0, 0] > t0 >= blocks[560].t[0]
+    assert abs(float(st.values["lost_s"]) - (t0 - blocks[299].t[-1])) < 2 / RATE
+
+
+def test_pots_that_never_come_end_the_wait_from_rest(tmp_path: Path, test_run) -> None:  # type: ignore[no-untyped-def]
+    blocks = list(test_run.blocks(16))
+    a, _ = _core(tmp_path)
+    a.test_info(_info(test_run.params))
+    _push_all(a, blocks[:100])
+    a.save_checkpoint()
+    b, _ = _core(tmp_path)
+    b.test_info(_info(test_run.params, streams=["table_motion", "string_pots", "platform_accel"]))
+    rows = _rows(_push_all(b, [InputBlock(x.t, x.d, x.a) for x in blocks[200:]]))
+    st = b.status["restart"]
+    assert st.level == 2 and "from rest" in st.message and "no string pots for 5 s" in st.message, st.message
+    assert rows[0, 0] >= blocks[200].t[0] + 5.0 - 1 / RATE
