@@ -202,7 +202,8 @@ def run_case(tmp: Path, domain: int, k: int, sent_test, ref: np.ndarray) -> dict
     stamp = (sent_test.first_index + last_idx) / RATE_HZ
     order = np.argsort(last)
     pos = np.searchsorted(last[order], stamp - 1e-9)
-    have = (pos < last.size) & np.isfinite(send_t) & (stamp - stamp[0] >= WARMUP_S)
+    full = last_idx < (sent_test.raw.shape[0] // BLOCK) * BLOCK  # a last partial block leaves only at the idle end
+    have = (pos < last.size) & np.isfinite(send_t) & (stamp - stamp[0] >= WARMUP_S) & full
     lat = recv[order][pos[have]] - send_t[have]
     dbusy, dtot = busy1[0] - busy0[0], busy1[1] - busy0[1]
     return {"k": k, "datagrams": int(np.isfinite(send_t).sum()), "samples": int(sent_test.raw.shape[0]),

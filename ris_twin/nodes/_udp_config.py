@@ -39,7 +39,7 @@ UDP_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("refuse_after", 16, "this many malformed datagrams before any good one = the map does not fit "
               "the stream: refused with the field named, exit 1", 1, 1000000, read_only=True),
     ParamSpec("silence_s", 1.0, "no datagram for this long (s, wall) after streaming started raises the daq "
-              "alarm", 0.01, 3600.0),
+              "alarm", 0.01, 3600.0, read_only=True),
     ParamSpec("idle_end_s", 0.0, "no datagram for this long (s, wall) after streaming started ends the run "
               "(end marker, status finished, exit 0); 0 = run until stopped", 0.0, 1e6, read_only=True),
     ParamSpec("motion", "daq", "what the lab runs, for /ris/test_info (a label)", read_only=True),
