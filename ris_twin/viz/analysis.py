@@ -159,7 +159,7 @@ def analyze_run(run: RunData, *, replay: bool = False) -> Analysis:
                               "u_peak2_m": None if fr.t_peak2 is None else float(np.interp(fr.t_peak2, h.t, h.u_long))}
     ref = "measured" if "measured" in hist else ("twin" if "twin" in hist else None)
     other = "predicted" if replay else ("twin" if ref == "measured" else None)
-    if ref is not None and other is not None and ref != other:
+    if ref is not None and other is not None and ref != other and ref in hist and other in hist:
         s["comparison"] = {"reference": ref, "other": other, **_errors(hist[ref], hist[other], g)}
     s = _clean(s)
     return Analysis(s, hist)

@@ -283,8 +283,6 @@ def test_view_analyze_and_calibrate_run_on_an_imported_bag(bags: dict[str, Path]
     assert "slope s     = 0.095" in r.stdout  # the single preset's bowl slope, 0.095, recovered
 
 
-@pytest.mark.xfail(strict=True, reason="viz/analysis.py analyze_run: a bag without twin output compares 'measured' "
-                                       "with a 'twin' history that is not there (KeyError 'twin'); reported to the lead")
 def test_analyze_without_twin_runs_on_an_imported_bag(bags: dict[str, Path], tmp_path: Path) -> None:
     r = _cli("analyze", str(bags["mat"]), "--out", str(tmp_path / "an"), cwd=tmp_path)
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-500:]
