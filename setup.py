@@ -44,6 +44,8 @@ setup(
             "table_source = ris_twin.nodes.table_source:main",
             "twin = ris_twin.nodes.twin:main",
             "recorder = ris_twin.nodes.recorder:main",
+            "udp_source = ris_twin.nodes.udp_source:main",
+            "viewer = ris_twin.nodes.viewer:main",
         ],
     },
 )
