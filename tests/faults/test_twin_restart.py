@@ -98,10 +98,10 @@ def test_real_time_twin_restart_starts_from_the_measured_pose(tmp_path: Path) ->
     # the measured pose: 0.1-1 mm in most runs; 6 mm (loaded machine) and 19 mm (once in ~10 runs, cause not
     # found: the window of that restart) were seen. From rest the same stamp is off by 10-100 mm.
     assert du[i0] <= 0.025
-    # over the first second: 4-19 mm were seen (against 13-130 mm from rest at the same sample: when the
+    # over the first second: 4-24 mm were seen in 22 runs (against 13-160 mm from rest at the same sample: when the
     # platform is slow at the restart, rest is not worse). The error grows from the pose's 0.1-1 mm because the
     # start's rates and ball positions are off (docs/twin.md).
-    assert e1 <= 0.025
+    assert e1 <= 0.040
     # over the rest of the test the error is set by the model's sensitivity to theta and the balls' positions,
     # which no pose measures: 25-45 mm were seen against 64-146 mm from rest (a CI run gave 44.8 against
     # 81.9 mm, failing an earlier 'half' bound). The measured pose must not be worse than rest.
