@@ -202,3 +202,14 @@ def test_bad_run_inputs_name_the_field() -> None:
     bad[7, 1] = 60 * 9.81
     with pytest.raises(TwinError, match=r"Forecaster\.run\(drive\[7\]\)"):
         fc.run(0.0, a0, y, bad)
+
+
+def test_a_ball_already_past_the_lip_is_a_contact_at_t0() -> None:
+    p = load_preset("single")
+    y = np.zeros(p.n_states)
+    y[0] = 0.19  # the platform 19 cm off, every ball midway at 9.5 cm > r_max = 9 cm
+    y[6::2] = 0.095
+    f = Forecaster(p, DT).run(10.0, np.zeros(2), y, np.zeros((100, 2)), stop_at_contact=True)
+    assert f.contact is not None and f.contact.sample == 0 and f.contact.lead_s == 0.0 and f.contact.time_s == 10.0
+    assert f.contact.bowl == "lower" and f.contact.bearing == 1 and f.steps == 0
+    assert f.t.shape == (1,) and f.peak_lip_offset_m == pytest.approx(0.095, abs=1e-12)
