@@ -6,7 +6,9 @@ accelerometers), steps the model one RK4 step per sample, emits state, cabinet a
 """
 from ris_twin.twin.blocks import ALARM_KINDS, AlarmEvent, InputBlock, OutputBlock, block_columns, state_names
 from ris_twin.twin.config import AlarmConfig, TwinConfig
+from ris_twin.twin.drive import DriveFit, DriveSignal, DriveTracker
 from ris_twin.twin.engine import TwinEngine
+from ris_twin.twin.forecast import Forecast, Forecaster, LipContact
 from ris_twin.twin.replay_check import replay_check, replay_outputs
 from ris_twin.twin.synthetic import SyntheticTest, default_layout, synthetic_test
 from ris_twin.twin.errors import TwinError
@@ -15,6 +17,12 @@ __all__ = [
     "ALARM_KINDS",
     "AlarmConfig",
     "AlarmEvent",
+    "DriveFit",
+    "DriveSignal",
+    "DriveTracker",
+    "Forecast",
+    "Forecaster",
+    "LipContact",
     "InputBlock",
     "OutputBlock",
     "TwinConfig",
