@@ -33,7 +33,7 @@ from bench_pipeline import BLOCK_MS, RATE_HZ, Probe, cpu_seconds, long_motion  #
 from ris_twin.motion.synthetic import write_csv  # noqa: E402
 from ris_twin.nodes._procs import Child, live_env, write_params  # noqa: E402
 
-VIEW_LINE = re.compile(r"live view: (\d+) twin samples, (\d+) of (\d+) 3D frames shown \((\d+) dropped\), (\d+) ticks")
+VIEW_LINE = re.compile(r"live view: (\d+) twin samples \(t = [-0-9.inf]+ \.\. [-0-9.inf]+ s\), (\d+) of (\d+) 3D frames shown \((\d+) dropped\), (\d+) ticks")
 
 
 def run_case(tmp: Path, domain: int, rate: float, csv: Path, seconds: float, mode: str, web: bool) -> dict[str, float]:

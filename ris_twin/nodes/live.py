@@ -136,11 +136,15 @@ def _node_params(args: argparse.Namespace, tmp: Path, *, params: PlatformParams,
               "scale_percent": float(scale), "duration_s": float(duration or 0.0), "wait_for_subscribers": 2,
               "bag": str(args.replay or ""), "sample_rate_hz": float(args.sample_rate),
               **NOISE_LEVELS[args.noise]}
-    save = str(Path(args.view_save).resolve()) if getattr(args, "view_save", "") else ""
     return {"table_source": source, "twin": {**common, "from_test_info": True, "wait_for_subscribers": 1,
                                              "sample_rate_hz": float(args.sample_rate)},
-            "ris_recorder": {"output": str(bag)},
-            "viewer": {"view": str(getattr(args, "view", "") or ""), "save": save}}
+            "ris_recorder": {"output": str(bag)}}
+
+
+def _viewer_params(args: argparse.Namespace) -> dict[str, Any]:
+    """The viewer node's parameters: the Rerun view and its file (markers always)."""
+    save = str(Path(args.view_save).resolve()) if getattr(args, "view_save", None) else ""
+    return {"view": str(getattr(args, "view", "") or ""), "save": save}
 
 
 def _recorded_platform(bag: Path, runner: RunnerNode) -> PlatformParams | None:
@@ -221,7 +225,8 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         nodes["table_source"].update(run_id=run_id, wait_for_twin=True)
         nodes["twin"].update(run_id=run_id)
         nodes["ris_recorder"].update(run_id=run_id)
-        nodes["viewer"].update(run_id=run_id)
+        nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
+        nodes["twin"]["wait_for_subscribers"] = 4  # runner, recorder, viewer and source (at most 5 s)
         status = _StatusLine(quiet=args.quiet)
         total = _run_length(args, motion, duration) if (args.replay or args.rate == 0) else None
         runner_fn = _run_single if args.single_process else _run_processes

@@ -33,6 +33,11 @@ from ris_twin.viz.markers import scene_markers
 
 __all__ = ["VIEWER_PARAMS", "ViewerNode", "main"]
 
+END_WAIT_S = 1.0
+"""The run has ended when the twin's end marker is not followed by rows for this long (s, wall)."""
+NICE = 10
+"""The viewer's scheduling niceness increment: it yields the CPU to the twin (bench_view_live.py: at 4x on a
+loaded 2-core machine the twin's median latency went from 5 ms to 1.9 s with the viewer at nice 0)."""
 VIEWER_PARAMS = (
     ParamSpec("view", "", "Rerun live view: '' none, spawn (native viewer), web (web viewer on 127.0.0.1) or a "
               "viewer URL rerun+http://HOST:PORT/proxy", read_only=True),
@@ -133,8 +138,9 @@ class ViewerNode(Node):
 
     def _tick(self) -> None:
         if self.stream is not None and not self.finished:
-            self.stream.tick(time.monotonic())
-            if self.stream.ended:
+            now = time.monotonic()
+            self.stream.tick(now)
+            if self.stream.ended and self.stream.idle_s(now) > END_WAIT_S:
                 self.finish()
         if self.latest is not None and self.params is not None:
             cols, row = self.latest
@@ -165,7 +171,7 @@ class ViewerNode(Node):
             return
         self.finished = True
         r = self.stream.finish(time.monotonic())
-        self.get_logger().info(f"live view: {r.samples} twin samples, {r.frames_sent} of {r.frames_due} 3D frames "
+        self.get_logger().info(f"live view: {r.samples} twin samples (t = {r.t_twin[0]:.4f} .. {r.t_twin[1]:.4f} s), {r.frames_sent} of {r.frames_due} 3D frames "
                                f"shown ({r.frames_dropped} dropped), {r.ticks} ticks, {r.alarms} alarm rows")
 
     def close(self) -> None:
@@ -178,7 +184,9 @@ class ViewerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run the viewer until shutdown; a bad parameter is one line and exit 2, never a traceback."""
+    """Run the viewer until shutdown; a bad parameter is one line and exit 2, never a traceback. The
+    process runs at nice +10: on a busy machine the twin gets the CPU first, the view drops frames."""
+    os.nice(NICE)
     rclpy.init(args=args)
     node, code = None, 0
     try:

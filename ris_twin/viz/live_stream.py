@@ -56,14 +56,15 @@ class LiveViewConfig:
         series_rate_hz: series decimated to about this rate (peak-preserving), >= 0; 0 = every sample.
         trail_s: ball trails (s), >= 0.
         burst_frames: frames a tick may send after a late tick (token bucket size), >= 1.
-        twin_wait_s: show the table alone when no twin row arrived for this long (s, wall), > 0.
+        twin_wait_s: show the table alone when no twin row arrived for this long (s, wall, counted from the
+            first table row), > 0. Twin rows of stamps already shown table-alone are not shown.
     """
 
     display_rate_hz: float = 30.0
     series_rate_hz: float = 200.0
     trail_s: float = 0.5
     burst_frames: int = 3
-    twin_wait_s: float = 1.0
+    twin_wait_s: float = 3.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.display_rate_hz) and 0 < self.display_rate_hz <= 240):  # noqa: PLR2004
@@ -86,7 +87,7 @@ class LiveReport:
         ticks: display ticks. windows: windows logged. frames_due: 3D frames of the samples received
         (``display_rate_hz`` per second of sample time). frames_sent: 3D frames logged. samples: twin
         rows logged. table_rows: table rows logged. alarms: alarm-log rows. rows: entity -> rows (after
-        :meth:`LiveStream.finish`).
+        :meth:`LiveStream.finish`). t_twin: first and last twin stamp logged (s).
     """
 
     ticks: int = 0
@@ -97,6 +98,7 @@ class LiveReport:
     table_rows: int = 0
     alarms: int = 0
     rows: dict[str, int] = field(default_factory=dict)
+    t_twin: tuple[float, float] = (math.inf, -math.inf)
 
     @property
     def frames_dropped(self) -> int:
@@ -126,7 +128,7 @@ class LiveStream:
         self._levels: dict[str, tuple[int, str]] = {}
         self._tokens = float(cfg.burst_frames)
         self._last_tick: float | None = None
-        self._twin_wall = -math.inf
+        self._twin_wall = self._table_wall = -math.inf
         self._edge = -math.inf
         self._t_range = (math.inf, -math.inf)
         self._limit_t = -math.inf
@@ -158,16 +160,19 @@ class LiveStream:
 
     def add_block(self, key: str, cols: tuple[str, ...], data: NDArray[np.float64], now: float) -> None:
         """Rows of a block topic (``table_motion``, ``string_pots``, ``platform_accel``, ``twin_block``);
-        an empty twin block is the end of the run."""
+        an empty twin block is the end of the run (:attr:`ended`) unless rows follow."""
         if key not in _KEYS:
             raise VizError("LiveStream.add_block(key)", key, f"must be one of {', '.join(_KEYS)}")
         if key == "twin_block":
             if data.shape[0] == 0:
                 self.ended = True
                 return
+            self.ended = False  # an end marker followed by rows (a restarted segment) did not end the run
             self._twin_wall = now
         if data.shape[0] == 0:
             return
+        if key == "table_motion" and self._table_wall == -math.inf:
+            self._table_wall = now  # the twin's silence counts from the first input row
         self._cols[key] = cols
         self._pending.setdefault(key, []).append(np.asarray(data, dtype=np.float64))
 
@@ -190,7 +195,7 @@ class LiveStream:
         twin = self._pending.get("twin_block")
         if twin:
             edge = max(float(a[-1, 0]) for a in twin)
-        elif now - self._twin_wall > self.cfg.twin_wait_s and self._pending.get("table_motion"):
+        elif now - max(self._twin_wall, self._table_wall) > self.cfg.twin_wait_s and self._pending.get("table_motion"):
             edge = max(float(a[-1, 0]) for a in self._pending["table_motion"])
         else:
             return None
@@ -209,6 +214,10 @@ class LiveStream:
         pose_arr = {"measured_pose": np.array(poses, dtype=np.float64)} if poses else {}
         return RunData(self._run.path, {}, self._run.info, self._run.params, self._run.direction_deg,
                        self._run.rate_hz, self._run.motion, blocks, pose_arr)
+
+    def idle_s(self, now: float) -> float:
+        """Wall time since the twin's last rows (s); inf before any."""
+        return now - self._twin_wall
 
     def tick(self, now: float) -> Frame | None:
         """One display tick at wall time ``now`` (s, monotonic): log what arrived; the latest 3D frame
@@ -229,6 +238,8 @@ class LiveStream:
             rep.frames_sent += sent
             tw = w.blocks.get("twin_block")
             rep.samples += len(tw) if tw is not None else 0
+            if tw is not None and len(tw):
+                rep.t_twin = (min(rep.t_twin[0], float(tw.data[0, 0])), max(rep.t_twin[1], float(tw.data[-1, 0])))
             tm = w.blocks["table_motion"]
             rep.table_rows += len(tm)
             self._t_range = (min(self._t_range[0], float(tm.data[0, 0])), max(self._t_range[1], float(tm.data[-1, 0])))
@@ -256,7 +267,7 @@ class LiveStream:
         needs the whole run (limits, loop, ball paths, peak pose, the final blueprint); flush. The report."""
         if self.logger is None:
             return self.report
-        self._twin_wall = -math.inf
+        self._twin_wall = self._table_wall = -math.inf
         self._tokens = float(self.cfg.burst_frames)  # the run is over: the last rows get a full bucket
         for _ in range(3):  # the twin's last rows, then the table rows after them
             if not any(self._pending.values()):
