@@ -8,7 +8,10 @@ real time and reports
 
 * datagrams sent, and what udp_source counted (lost, duplicated, reordered, late, malformed);
 * twin rows received vs samples sent, and max |twin row - reference| where the reference is the same
-  bag's inputs replayed through a fresh TwinEngine (``ris_twin.twin.replay_outputs``);
+  bag replayed through a fresh TwinEngine (``ris_twin.twin.replay_outputs``) after the channel map's
+  round trip SI -> volts -> SI (what the DAQ delivers and ``ris-twin import`` of the volts gives); how
+  far the replay of the bag's own SI values drifts from that (1-ulp input changes, amplified by the
+  model over minutes) is printed too;
 * latency from datagram arrival to published twin output: as udp_source measures it (arrival at its
   socket -> its own receipt of the twin's /ris/twin/block rows holding the datagram's last sample), and
   as this process sees it (send -> this probe's receipt; an upper bound), median / p99 / max, after
@@ -46,6 +49,7 @@ from rclpy.node import Node  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from ris_twin.daq import load_channel_map  # noqa: E402
+from ris_twin.daq.channel_map import convert_all  # noqa: E402
 from ris_twin.daq.cli_send import bag_streams, raw_test  # noqa: E402
 from ris_twin.daq.sender import Pacer, datagrams  # noqa: E402
 from ris_twin.io import block_run, load_contract  # noqa: E402
@@ -195,7 +199,17 @@ def run_case(tmp: Path, domain: int, k: int, sent_test, ref: np.ndarray) -> dict
     probe.close()
     # equality by stamp
     common_t, ia, ib = np.intersect1d(rows[:, 0], ref[:, 0], return_indices=True)
-    err = float(np.max(np.abs(rows[ia] - ref[ib]))) if ia.size else float("nan")
+    diff = np.abs(rows[ia] - ref[ib])
+    err = float(np.max(diff)) if ia.size else float("nan")
+    bad = np.nonzero(diff.max(axis=1) > 1e-6)[0] if ia.size else np.empty(0, dtype=np.int64)
+    first_bad = (f"{bad.size} rows differ by > 1e-6, the first at t = {common_t[bad[0]]:.6f} s (column "
+                 f"{int(np.argmax(diff[bad[0]]))})") if bad.size else "no row differs by > 1e-6"
+    keep = Path(os.environ.get("BENCH_UDP_LOGS", tempfile.gettempdir())) / f"bench_udp_logs_k{k}"
+    keep.mkdir(parents=True, exist_ok=True)
+    for name in ("twin", "udp"):
+        src = tmp / f"{name}_{k}.log"
+        if src.is_file():
+            (keep / src.name).write_bytes(src.read_bytes())
     # send -> probe latency per datagram (its last sample's output)
     seq = np.arange(n_dg)
     last_idx = np.minimum((seq + 1) * k, sent_test.raw.shape[0]) - 1
@@ -208,7 +222,7 @@ def run_case(tmp: Path, domain: int, k: int, sent_test, ref: np.ndarray) -> dict
     dbusy, dtot = busy1[0] - busy0[0], busy1[1] - busy0[1]
     return {"k": k, "datagrams": int(np.isfinite(send_t).sum()), "samples": int(sent_test.raw.shape[0]),
             "wall_s": wall, "twin_rows": int(rows.shape[0]), "matched_rows": int(common_t.size), "max_err": err,
-            "ended": ok, "counts": final.get("daq_counts", {}), "node_latency": final.get("latency", {}),
+            "ended": ok, "first_bad": first_bad, "logs": str(keep), "counts": final.get("daq_counts", {}), "node_latency": final.get("latency", {}),
             "lat_p50_ms": 1e3 * float(np.median(lat)) if lat.size else float("nan"),
             "lat_p99_ms": 1e3 * float(np.percentile(lat, 99)) if lat.size else float("nan"),
             "lat_max_ms": 1e3 * float(np.max(lat)) if lat.size else float("nan"),
@@ -216,16 +230,28 @@ def run_case(tmp: Path, domain: int, k: int, sent_test, ref: np.ndarray) -> dict
             "machine_busy": dbusy / dtot if dtot else float("nan"), "load": (load0, load1)}
 
 
-def reference(bag: Path) -> tuple[np.ndarray, object]:
-    """The bag's inputs (as the sender reads them) replayed through a fresh engine: the twin's rows."""
-    streams, deg, _label = bag_streams(str(bag), RATE_HZ)
+def _replay(streams: dict[str, np.ndarray], deg: float) -> np.ndarray:
     params = load_preset("single")
     cfg = TwinConfig(params=params, sample_dt=1.0 / RATE_HZ, direction_deg=deg, alarms=AlarmConfig(),
                      layout=default_layout(params, deg))
     s = streams
     blocks = (InputBlock(s["t"][i:i + 4096], s["d"][i:i + 4096], s["a"][i:i + 4096], s["string_pots"][i:i + 4096],
                          s["platform_accel"][i:i + 4096]) for i in range(0, s["t"].shape[0], 4096))
-    return replay_outputs(cfg, blocks), raw_test(load_channel_map(), streams, deg, label=str(bag))
+    return replay_outputs(cfg, blocks)
+
+
+def reference(bag: Path) -> tuple[np.ndarray, np.ndarray, object]:
+    """The twin's rows of the bag replayed through a fresh engine: (of the volts the sender sends, converted
+    back by the map as ``ris-twin import`` does = what the DAQ delivers; of the bag's own SI values), and
+    the test the sender plays."""
+    streams, deg, _label = bag_streams(str(bag), RATE_HZ)
+    cmap = load_channel_map()
+    sent = raw_test(cmap, streams, deg, label=str(bag))
+    si = convert_all(cmap, sent.t, sent.raw, deg)
+    tm = si["table_motion"][1]
+    volts = {"t": tm[:, 0], "d": tm[:, 1:3], "a": tm[:, 3:5], "string_pots": si["string_pots"][1][:, 1:],
+             "platform_accel": si["platform_accel"][1][:, 1:]}
+    return _replay(volts, deg), _replay(streams, deg), sent
 
 
 def main() -> int:
@@ -243,7 +269,16 @@ def main() -> int:
         bag = write_test_bag(tmp / "bench_udp.mcap", test, motion="verteq2 repeated", scale_percent=a.scale,
                              block_size=4096, twin=False)
         del test
-        ref, sent = reference(bag)
+        ref, ref_si, sent = reference(bag)
+        _t, ia, ib = np.intersect1d(ref[:, 0], ref_si[:, 0], return_indices=True)
+        dev = np.abs(ref[ia] - ref_si[ib]).max(axis=1)
+        growth = ", ".join(f"{dev[: int(m * 60 * RATE_HZ)].max():.2g} by {m:g} min" for m in (0.5, 1, 2, 5, a.minutes)
+                           if m <= a.minutes)
+        print(f"bench_udp: the SI -> volts -> SI round trip of the channel map changes the table acceleration by "
+              f"<= 1 ulp; the twin's rows of the converted samples then differ from those of the bag's own SI values "
+              f"by {growth} (the model's sensitivity to its input; the UDP path is compared with the converted "
+              "samples, as `ris-twin import` of the volts gives them)", flush=True)
+        del ref_si
         print(f"bench_udp: {a.minutes:g} min of 4096-Hz input ({sent.raw.shape[0]} samples x 11 channels) from "  # type: ignore[attr-defined]
               f"{bag.name}; reference {ref.shape[0]} twin rows; set-up {time.monotonic() - t0:.0f} s; cores "
               f"{os.cpu_count()}", flush=True)
@@ -255,13 +290,13 @@ def main() -> int:
                   f"udp_source counted lost {c.get('lost')} ({c.get('lost_samples')} samples), duplicated "
                   f"{c.get('duplicated')}, reordered {c.get('reordered')}, late {c.get('late')}, malformed "
                   f"{c.get('malformed')}; twin rows {r['twin_rows']}/{r['samples']} (matched {r['matched_rows']}), "
-                  f"max |twin - bag replay| {r['max_err']:.3g}; arrival -> twin output (udp_source) p50 "
+                  f"max |twin - bag replay| {r['max_err']:.3g} ({r['first_bad']}); arrival -> twin output (udp_source) p50 "
                   f"{nl.get('p50_ms', float('nan')):.2f} ms, p99 {nl.get('p99_ms', float('nan')):.2f} ms, max "
                   f"{nl.get('max_ms', float('nan')):.2f} ms (n {nl.get('n')}); send -> probe p50 {r['lat_p50_ms']:.2f}"
                   f" ms, p99 {r['lat_p99_ms']:.2f} ms, max {r['lat_max_ms']:.2f} ms; budget "
                   f"{1e3 * BLOCK / RATE_HZ + 5:.3f} ms; CPU " + ", ".join(f"{n} {100 * v:.0f} %" for n, v in r["cpu"].items())
                   + f"; machine busy {100 * r['machine_busy']:.0f} % of {os.cpu_count()} cores, load "
-                  f"{r['load'][0][0]:.2f} -> {r['load'][1][0]:.2f}", flush=True)
+                  f"{r['load'][0][0]:.2f} -> {r['load'][1][0]:.2f}; node logs in {r['logs']}", flush=True)
     return 0
 
 

@@ -2,8 +2,9 @@
 the stream's health (counts, silence) and the arrival -> twin-output latency. ROS-free: the
 ``udp_source`` node only publishes what the callbacks hand it.
 
-A blocking ``recv`` in a thread wakes once per datagram (4096/s at 1 sample per datagram) without a
-polling timer; the callbacks run in that thread.
+A blocking ``recv`` (no timeout: one syscall per datagram) in a thread wakes once per datagram
+(4096/s at 1 sample per datagram) without a polling timer; the callbacks run in that thread. The
+node's timer calls :meth:`UdpStream.tick` for the reorder timeout.
 """
 from __future__ import annotations
 
@@ -158,8 +159,7 @@ class UdpStream:
             why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
             raise DaqError("bind", f"{s.bind}:{s.port}", f"cannot be bound ({why}); bind must be an address of "
                            "this host (127.0.0.1 by default) and port in [0, 65535], not in use") from None
-        sock.settimeout(0.05)
-        self._sock = sock
+        self._sock = sock  # blocking, no timeout: one recv syscall per datagram (stop() wakes it up)
         return int(sock.getsockname()[1])
 
     def start(self) -> None:
@@ -170,7 +170,13 @@ class UdpStream:
     def stop(self) -> None:
         """Stop the thread and close the socket, then release what is buffered (blocks via on_blocks)."""
         self._stop.set()
-        if self._thread is not None:
+        if self._thread is not None and self._sock is not None:
+            host, port = self._sock.getsockname()[:2]
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as wake:  # unblock the recv
+                try:
+                    wake.sendto(b"", ("127.0.0.1" if host == "0.0.0.0" else host, port))
+                except OSError:
+                    pass
             self._thread.join(2.0)
         if self._sock is not None:
             self._sock.close()
@@ -193,11 +199,9 @@ class UdpStream:
         while not self._stop.is_set():
             try:
                 n = sock.recv_into(buf)
-            except TimeoutError:
-                with self.lock:
-                    self._emit(self.tracker.poll(self.clock(), self.settings.reorder_timeout_s))
-                continue
             except OSError:
+                return
+            if self._stop.is_set():
                 return
             try:
                 self.feed(bytes(view[:n]), self.clock())
@@ -209,6 +213,13 @@ class UdpStream:
                 self.internal_errors += 1
                 if self.internal_errors <= 3:
                     self.log("error", f"datagram skipped after an internal error: {one_line(exc)}")
+
+    def tick(self, now: float) -> None:
+        """Timer work (the node's timer): give up on a missing datagram after ``reorder_timeout_s`` even
+        when nothing else arrives."""
+        with self.lock:
+            if self.tracker.pending:
+                self._emit(self.tracker.poll(now, self.settings.reorder_timeout_s))
 
     def feed(self, payload: bytes, arrival: float) -> None:
         """One datagram (the thread calls this; tests call it directly).
@@ -225,7 +236,8 @@ class UdpStream:
                 self._note_bad(arrival)
                 return
             self._emit(self.tracker.push(p))
-            self._emit(self.tracker.poll(arrival, self.settings.reorder_timeout_s))
+            if self.tracker.pending:
+                self._emit(self.tracker.poll(arrival, self.settings.reorder_timeout_s))
 
     def _note_bad(self, now: float) -> None:
         if now - self._bad_logged >= self.settings.log_every_s:

@@ -10,15 +10,19 @@ import argparse
 import math
 import sys
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ris_twin.errors import RisTwinError
 from ris_twin.model import PlatformParams
 from ris_twin.motion import parse_direction
 from ris_twin.nodes._config import _PLATFORM, platform_from
 from ris_twin.nodes._params import NodeConfigError, ParamSpec
+from ris_twin.twin.test_info import info_json
 
-__all__ = ["UDP_PARAMS", "UdpConfig", "live_udp_params"]
+if TYPE_CHECKING:
+    from ris_twin.daq import ChannelMap
+
+__all__ = ["UDP_PARAMS", "UdpConfig", "live_udp_params", "udp_info"]
 
 UDP_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("map", "", "channel map YAML (msg_config/daq/*.yaml); empty = the thesis' 11 channels "
@@ -112,13 +116,25 @@ class UdpConfig:
                               refuse_after=self.refuse_after)
 
 
+def udp_info(cfg: UdpConfig, cmap: ChannelMap, port: int) -> str:
+    """The /ris/test_info of a udp run (status starting): platform, direction, the map's rate, the streams,
+    and ``daq``: the map, the bound address and port, the datagram format."""
+    fmt = cmap.datagram
+    daq = {"map": cmap.name, "map_file": cmap.source, "channels": cmap.n_channels, "bind": cfg.bind, "port": port,
+           "dtype": fmt.dtype, "byte_order": fmt.byte_order, "counter": fmt.counter, "counter_unit": fmt.counter_unit}
+    return info_json(cfg.platform, direction_deg=cfg.direction_deg, sample_rate_hz=cmap.sample_rate_hz,
+                     motion=cfg.motion, scale_percent=cfg.scale_percent, status="starting", source="udp",
+                     extra={"streams": list(cmap.keys), "block_size": cfg.block_size, "daq": daq})
+
+
 def live_udp_params(args: argparse.Namespace, *, preset: str, direction: str, block_size: int,
                     run_id: str = "") -> dict[str, Any]:
     """The udp_source parameters of ``ris-twin live --source udp``.
 
     Args:
         args: live's options; read here: ``udp_port`` (int, default 25000), ``udp_map`` (path or None),
-            ``udp_bind`` (address, default 127.0.0.1), ``motion``, ``scale``.
+            ``udp_bind`` (address, default 127.0.0.1), ``udp_idle_end`` (s, default 0: until Ctrl-C),
+            ``motion``, ``scale`` (labels for test_info).
         preset: the platform preset file live wrote (as for table_source). direction: the direction text.
         block_size: samples per block (live's --block-ms x the map's rate).
         run_id: the run's id.
@@ -126,7 +142,8 @@ def live_udp_params(args: argparse.Namespace, *, preset: str, direction: str, bl
     return {"map": str(getattr(args, "udp_map", None) or ""), "bind": str(getattr(args, "udp_bind", None) or "127.0.0.1"),
             "port": int(getattr(args, "udp_port", None) or 25000), "block_size": int(block_size),
             "motion": str(getattr(args, "motion", "daq")), "scale_percent": float(getattr(args, "scale", 100.0)),
-            "preset": preset, "direction": direction, "run_id": run_id}
+            "idle_end_s": float(getattr(args, "udp_idle_end", None) or 0.0), "preset": preset, "direction": direction,
+            "run_id": run_id}
 
 
 def _yaml() -> str:

@@ -1,6 +1,7 @@
 """The UDP source node: the lab DAQ's Simulink datagrams in, the contract's input blocks out (beside table_source)."""
 from __future__ import annotations
 
+import signal
 import sys
 import threading
 import time
@@ -12,6 +13,7 @@ from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray, String
 
@@ -22,11 +24,11 @@ from ris_twin.io import block_run, fill_float64_multiarray, load_contract
 from ris_twin.nodes._messages import alarm_array
 from ris_twin.nodes._params import declare
 from ris_twin.nodes._qos import qos_profile
-from ris_twin.nodes._udp_config import UDP_PARAMS, UdpConfig
+from ris_twin.nodes._udp_config import UDP_PARAMS, UdpConfig, udp_info
 from ris_twin.nodes._watchdog import install_parent_watchdog
 from ris_twin.twin import AlarmEvent
 from ris_twin.twin.run_identity import new_id, origin_fields
-from ris_twin.twin.test_info import info_json, with_fields
+from ris_twin.twin.test_info import with_fields
 
 
 class UdpSource(Node):
@@ -46,14 +48,8 @@ class UdpSource(Node):
         self.stream = UdpStream(cmap, cfg.direction_deg, cfg.settings(), on_blocks=self._publish,
                                 on_restart=self._restarted, log=self._log)
         self.port = self.stream.open()
-        fmt = cmap.datagram
-        daq = {"map": cmap.name, "map_file": cmap.source, "channels": cmap.n_channels, "bind": cfg.bind,
-               "port": self.port, "dtype": fmt.dtype, "byte_order": fmt.byte_order, "counter": fmt.counter,
-               "counter_unit": fmt.counter_unit}
-        info = info_json(cfg.platform, direction_deg=cfg.direction_deg, sample_rate_hz=cmap.sample_rate_hz,
-                         motion=cfg.motion, scale_percent=cfg.scale_percent, status="starting", source="udp",
-                         extra={"streams": list(cmap.keys), "block_size": cfg.block_size, "daq": daq})
-        self._info = with_fields(info, run_id=self.run_id, **origin_fields(self.get_name(), self.instance))
+        self._info = with_fields(udp_info(cfg, cmap, self.port), run_id=self.run_id,
+                                 **origin_fields(self.get_name(), self.instance))
         self._set_status("starting")
         self._alarm: tuple[int, str] = (-1, "")
         self._alarm_wall = self._started = 0.0
@@ -98,6 +94,7 @@ class UdpSource(Node):
         if self.done.done():
             return
         now, s = time.monotonic(), self.stream
+        s.tick(now)
         if not self._started and s.counts.datagrams:
             self._started = now
             self._set_status("running", t_start=s.t_first)
@@ -140,8 +137,10 @@ class UdpSource(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Receive until the idle end (exit 0), a refused map or a bad parameter (exit 1), or a signal."""
-    rclpy.init(args=args)
+    """Receive until the idle end or SIGINT/SIGTERM (exit 0: the buffered samples, the end markers and
+    status finished go out first), a refused map or a bad parameter (exit 1)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)  # a signal ends the run cleanly
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     node = None
     try:
         node = UdpSource()

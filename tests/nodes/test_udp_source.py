@@ -168,3 +168,41 @@ def test_bad_parameters_one_line(tmp_path: Path) -> None:
         assert p.wait(30) == 1
         text = log.read_text()
         assert "cannot start" in text and words in text and "Traceback" not in text, text
+
+
+def test_sigint_ends_the_run_cleanly(tmp_path: Path) -> None:
+    """A DAQ stream has no end of its own: SIGINT publishes the buffered samples, the end markers and
+    status finished, and exits 0."""
+    col = RunListener(125, ["table_motion", "test_info"])
+    udp = start_node("udp_source", 125, {"port": 0, "run_id": RUN_UDP}, log=tmp_path / "udp.log")
+    try:
+        port = _port(col, RUN_UDP)
+        assert col.wait_matched("table_motion")
+        test = _raw(0.5)
+        _send(port, datagrams(load_channel_map().datagram, test.raw, 1), 0.0)
+        assert wait_for(lambda: col.rows("table_motion", RUN_UDP).shape[0] >= 1984, 20)
+        assert stop(udp, timeout=15.0) == 0
+        assert wait_for(lambda: col.end_markers("table_motion", RUN_UDP) == 1, 10)
+        assert wait_for(lambda: _status(col, RUN_UDP).get("status") == "finished", 10)
+    finally:
+        stop(udp)
+        col.close()
+    assert col.rows("table_motion", RUN_UDP).shape[0] == test.raw.shape[0]  # 2049: the last partial block too
+    assert "Traceback" not in (tmp_path / "udp.log").read_text()
+
+
+def test_live_params_build_a_valid_config() -> None:
+    """What ``ris-twin live --source udp`` hands the node is a valid config; the shipped params file is
+    the generated one."""
+    import argparse
+
+    from ris_twin.nodes._udp_config import UDP_PARAMS, UdpConfig, _yaml, live_udp_params
+    from tests.nodes._ros import REPO
+
+    args = argparse.Namespace(udp_port=25001, udp_map=None, udp_bind=None, udp_idle_end=5.0, motion="verteq2",
+                              scale=50.0)
+    p = live_udp_params(args, preset="single", direction="front-to-back", block_size=32, run_id=RUN_UDP)
+    cfg = UdpConfig.from_values({s.name: s.default for s in UDP_PARAMS} | p)
+    assert (cfg.port, cfg.bind, cfg.map, cfg.block_size, cfg.idle_end_s) == (25001, "127.0.0.1", "", 32, 5.0)
+    assert cfg.direction_deg == 0.0 and cfg.run_id == RUN_UDP
+    assert (REPO / "msg_config" / "params" / "udp_source.yaml").read_text() == _yaml()
