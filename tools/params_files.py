@@ -1,7 +1,8 @@
-"""Write msg_config/params/{table_source,twin}.yaml and the parameter tables of docs/nodes.md from the
-nodes' ParamSpec tables (ris_twin/nodes/_config.py), so the three never disagree.
+"""Write msg_config/params/{table_source,twin,udp_source,viewer}.yaml and the parameter tables of
+docs/nodes.md from the nodes' ParamSpec tables (ris_twin/nodes/_config.py, _udp_config.py, viewer.py), so
+they never disagree.
 
-Usage: python tools/params_files.py            (rewrites the two YAML files, prints the two tables)
+Usage: python tools/params_files.py            (rewrites the YAML files, prints the tables)
 """
 from __future__ import annotations
 
@@ -14,9 +15,11 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from ris_twin.nodes._config import SOURCE_PARAMS, TWIN_PARAMS  # noqa: E402
+from ris_twin.nodes._udp_config import UDP_PARAMS  # noqa: E402
+from ris_twin.nodes.viewer import VIEWER_PARAMS  # noqa: E402
 
-HEAD = {"table_source": "# table_source parameters (ros2 run ris_twin table_source --ros-args --params-file this.yaml).",
-        "twin": "# twin parameters (ros2 run ris_twin twin --ros-args --params-file this.yaml)."}
+NODES = {"table_source": SOURCE_PARAMS, "twin": TWIN_PARAMS, "udp_source": UDP_PARAMS, "viewer": VIEWER_PARAMS}
+DOCS = {"udp_source": "docs/daq.md", "viewer": "docs/viz.md"}
 
 
 def _yaml(v: object) -> str:
@@ -37,8 +40,9 @@ def _range(s: object) -> str:
 
 
 def main() -> None:
-    for node, specs in (("table_source", SOURCE_PARAMS), ("twin", TWIN_PARAMS)):
-        lines = [HEAD[node], "# Meaning and ranges: docs/nodes.md and `ros2 param describe /" + node + " <name>`.",
+    for node, specs in NODES.items():
+        lines = [f"# {node} parameters (ros2 run ris_twin {node} --ros-args --params-file this.yaml).",
+                 f"# Meaning and ranges: {DOCS.get(node, 'docs/nodes.md')} and `ros2 param describe /{node} <name>`.",
                  f"{node}:", "  ros__parameters:"]
         for s in specs:
             if s.name == "topics":  # an empty list cannot be written in a params file
