@@ -13,6 +13,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>launch</exec_depend>
@@ -23,6 +24,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-h5py</exec_depend>
   <!-- Not in rosdep's base keys; installed with pip (requirements.txt) in a Jazzy workspace. -->
   <!-- numba, mcap, mcap-ros2-support, rosbags, rerun-sdk, pyrotd, dask[distributed], pyarrow, tqdm -->
 

@@ -54,10 +54,12 @@ def main() -> int:
     subprocess.run(cmd, check=True)  # warm the on-disk caches
     whole = best_of(lambda: subprocess.run(cmd, check=True), n=3)
     print(f"whole `ris-twin simulate` of the 30-s record, N = 1: {whole:.2f} s (target < 1.5 s)")
-    # bench_pipeline.py (the live pipeline over 10 minutes of input, ~30 min) runs on its own
+    # bench_pipeline.py (the live pipeline over 10 minutes of input, ~30 min) runs on its own; bench_udp.py
+    # runs here for 1 minute per format (its default and the README's figures: 10 minutes, ~22 min)
+    args = {"bench_udp.py": ["--minutes", "1"]}
     for extra in sorted(p for p in HERE.glob("bench_*.py") if p.name != "bench_pipeline.py"):
         print(f"\n--- {extra.name}")
-        subprocess.run([sys.executable, str(extra)], check=False)
+        subprocess.run([sys.executable, str(extra), *args.get(extra.name, [])], check=False)
     return 0
 
 

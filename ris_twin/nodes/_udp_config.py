@@ -46,6 +46,10 @@ UDP_PARAMS: tuple[ParamSpec, ...] = (
               "alarm", 0.01, 3600.0, read_only=True),
     ParamSpec("idle_end_s", 0.0, "no datagram for this long (s, wall) after streaming started ends the run "
               "(end marker, status finished, exit 0); 0 = run until stopped", 0.0, 1e6, read_only=True),
+    ParamSpec("wait_for_subscribers", 1, "hold the first blocks until the table motion has this many subscribers "
+              "(DDS matches a new publisher late: what is published before is lost)", 0, 100, read_only=True),
+    ParamSpec("wait_timeout_s", 3.0, "hold them at most this long (s, wall), then publish and say so", 0.0, 60.0,
+              read_only=True),
     ParamSpec("motion", "daq", "what the lab runs, for /ris/test_info (a label)", read_only=True),
     ParamSpec("scale_percent", 100.0, "the motion's scale, for /ris/test_info (%)", 0.0, 1000.0, read_only=True),
     ParamSpec("run_id", "", "the run's id, announced on /ris/test_info and carried by every block; empty = a "
@@ -69,6 +73,8 @@ class UdpConfig:
     refuse_after: int
     silence_s: float
     idle_end_s: float
+    wait_for_subscribers: int
+    wait_timeout_s: float
     motion: str
     scale_percent: float
     run_id: str
@@ -143,6 +149,7 @@ def live_udp_params(args: argparse.Namespace, *, preset: str, direction: str, bl
             "port": int(getattr(args, "udp_port", None) or 25000), "block_size": int(block_size),
             "motion": str(getattr(args, "motion", "daq")), "scale_percent": float(getattr(args, "scale", 100.0)),
             "idle_end_s": float(getattr(args, "udp_idle_end", None) or 0.0), "preset": preset, "direction": direction,
+            "wait_for_subscribers": 2,  # the twin and the recorder
             "run_id": run_id}
 
 

@@ -86,6 +86,39 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
                         "viewer (rerun+http://HOST:PORT/proxy)")
     g.add_argument("--view-save", metavar="RUN.rrd", type=_rrd, default=None,
                    help="also save the live Rerun stream to this file (works without --view)")
+    d = parser.add_argument_group("the lab's DAQ (--source udp)")
+    d.add_argument("--source", choices=("table", "udp"), default="table",
+                   help="table: table_source simulates the motion or replays --replay (default); udp: udp_source "
+                        "takes the DAQ's Simulink datagrams (the motion options only label the test)")
+    d.add_argument("--udp-port", type=_port, default=25000, metavar="PORT", help="UDP port the DAQ sends to "
+                   "(default 25000)")
+    d.add_argument("--udp-bind", default="127.0.0.1", metavar="ADDR",
+                   help="address the socket binds to (default 127.0.0.1; the lab NIC's address is an explicit choice)")
+    d.add_argument("--map", dest="udp_map", metavar="MAP.yaml",
+                   help="channel map (default msg_config/daq/thesis_11ch.yaml, the thesis' 11 channels)")
+    d.add_argument("--udp-idle-end", type=_idle, default=5.0, metavar="S",
+                   help="the run ends after this long without a datagram once streaming started (default 5 s; 0 = "
+                        "until Ctrl-C)")
+
+
+def _port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if not 1 <= v <= 65535:  # noqa: PLR2004
+        raise argparse.ArgumentTypeError(f"--udp-port {text}: must be an integer in [1, 65535]")
+    return v
+
+
+def _idle(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and 0 <= v <= 1e6):  # noqa: PLR2004
+        raise argparse.ArgumentTypeError(f"--udp-idle-end {text}: must be a number of seconds in [0, 1e6]")
+    return v
 
 
 def _view(text: str) -> str:
@@ -227,8 +260,11 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         nodes["ris_recorder"].update(run_id=run_id)
         nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
         nodes["twin"]["wait_for_subscribers"] = 4  # runner, recorder, viewer and source (at most 5 s)
+        udp = getattr(args, "source", "table") == "udp"
+        if udp:
+            _udp_nodes(args, nodes, run_id)
         status = _StatusLine(quiet=args.quiet)
-        total = _run_length(args, motion, duration) if (args.replay or args.rate == 0) else None
+        total = _run_length(args, motion, duration) if (args.replay or args.rate == 0) and not udp else None
         runner_fn = _run_single if args.single_process else _run_processes
         code, runner = runner_fn(nodes, tmp, status, run_id, (params, float(args.sample_rate), total))
         status.done()
@@ -236,6 +272,25 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
             _summary(runner, params, bag, _echo)
             runner.destroy_node()
         return code
+
+
+def _udp_nodes(args: argparse.Namespace, nodes: dict[str, dict[str, Any]], run_id: str) -> None:
+    """Replace table_source by udp_source (``--source udp``): the map's rate and block size, the DAQ's port.
+
+    Raises:
+        DaqError: the channel map is refused (naming the field). LiveError: --replay with --source udp.
+    """
+    from ris_twin.daq import load_channel_map
+    from ris_twin.nodes._udp_config import live_udp_params
+
+    if args.replay:
+        raise LiveError("--replay", args.replay, "replays a bag with the table source: leave out --source udp")
+    cmap = load_channel_map(args.udp_map or None)
+    src = nodes.pop("table_source")
+    block = max(1, round(float(args.block_ms) * 1e-3 * cmap.sample_rate_hz))
+    nodes["udp_source"] = live_udp_params(args, preset=src["preset"], direction=src["direction"], block_size=block,
+                                          run_id=run_id)
+    nodes["twin"]["sample_rate_hz"] = cmap.sample_rate_hz
 
 
 def _run_length(args: argparse.Namespace, motion: GroundMotion | str, duration: float | None) -> float | None:
@@ -387,9 +442,12 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
     runner.total_s = run[2]
     runner.start_status(_StatusLine.PERIOD_S, out.show, run[0], run[1])
     stop = _Stop()
-    mod = {"table_source": "table_source", "twin": "twin", "ris_recorder": "recorder", "viewer": "viewer"}
+    mod = {"table_source": "table_source", "udp_source": "udp_source", "twin": "twin", "ris_recorder": "recorder",
+           "viewer": "viewer"}
+    src = "udp_source" if "udp_source" in nodes else "table_source"
+    src_name = "UDP source" if src == "udp_source" else "table source"
     kids: dict[str, Child] = {}
-    code, status, reason = 0, "completed", "the table source finished and the twin processed every sample"
+    code, status, reason = 0, "completed", f"the {src_name} finished and the twin processed every sample"
     view_proc = None
     try:
         view_proc = _start_view(nodes, echo)
@@ -402,8 +460,12 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
                 runner.count_subscribers(tm) >= 2 and  # noqa: PLR2004
                 runner.count_subscribers(tb) >= 2 + (kids["viewer"].poll() is None)):  # noqa: PLR2004
             exe.spin_once(timeout_sec=0.05)
-        kids["table_source"] = Child("table_source", files["table_source"], tmp / "table_source.log", env)
+        kids[src] = Child(src, files[src], tmp / f"{src}.log", env)
         echo(f"live: run {run_id[:8]} on domain {env['ROS_DOMAIN_ID']}, recording to {nodes['ris_recorder']['output']}")
+        if src == "udp_source":
+            u = nodes[src]
+            echo(f"live: waiting for the DAQ's datagrams on udp://{u['bind']}:{u['port']} (map "
+                 f"{u['map'] or 'thesis_11ch'}); a stand-in: ris-twin daq-send --port {u['port']}")
         src_code: int | None = None
         end_wait: float | None = None
         dead: str | None = None
@@ -413,12 +475,12 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
             if not viewer_down and kids["viewer"].poll() is not None:  # the run goes on without its view
                 viewer_down = True
                 echo(f"live: {kids['viewer'].describe()}; the run goes on without it; its log:\n{kids['viewer'].tail()}")
-            src_code = kids["table_source"].poll() if src_code is None else src_code
+            src_code = kids[src].poll() if src_code is None else src_code
             if src_code is not None and end_wait is None:
                 end_wait = time.monotonic() + (30.0 if src_code == 0 else 1.0)
             if end_wait is not None and (runner.ended or time.monotonic() > end_wait):
                 break
-            dead = next((n for n, k in kids.items() if n not in ("table_source", "viewer") and k.poll() is not None),
+            dead = next((n for n, k in kids.items() if n not in (src, "viewer") and k.poll() is not None),
                         None)
             if dead is not None:
                 break
@@ -433,9 +495,9 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
             echo(f"live: {how} during the run; its log:\n{kids[dead].tail()}")
             code, status, reason = 1, "failed", f"{how} during the run"
         elif src_code:
-            how = kids["table_source"].describe()
-            echo(f"live: the table source failed ({how}):\n{kids['table_source'].tail()}")
-            code, status, reason = 1, "failed", f"the table source failed ({how})"
+            how = kids[src].describe()
+            echo(f"live: the {src_name} failed ({how}):\n{kids[src].tail()}")
+            code, status, reason = 1, "failed", f"the {src_name} failed ({how})"
         elif not runner.ended:
             echo("live: the twin did not finish the run within 30 s of the input's end; its log:\n" + kids["twin"].tail())
             code, status, reason = 1, "failed", "the twin did not finish the run within 30 s of the input's end"
@@ -447,7 +509,7 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
         t_end = time.monotonic() + 0.3
         while time.monotonic() < t_end:
             exe.spin_once(timeout_sec=0.05)
-        for key in ("table_source", "twin", "ris_recorder", "viewer"):
+        for key in (src, "twin", "ris_recorder", "viewer"):
             if key in kids:
                 kids[key].stop()
         _stop_view(view_proc)
@@ -490,7 +552,12 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, r
         made += [runner, recorder, twin, viewer]
         for n in made:
             exe.add_node(n)
-        source = TableSource()
+        if "udp_source" in nodes:
+            from ris_twin.nodes.udp_source import UdpSource
+
+            source: Any = UdpSource()
+        else:
+            source = TableSource()
         made.append(source)
         exe.add_node(source)
         echo(f"live (single process): run {run_id[:8]} on domain {env['ROS_DOMAIN_ID']}")

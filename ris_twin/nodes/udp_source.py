@@ -40,6 +40,8 @@ class UdpSource(Node):
         self.cfg = cfg = UdpConfig.from_values(declare(self, UDP_PARAMS))
         self.cmap = cmap = load_channel_map(cfg.map or None)
         self.done, self.exit_code, self._lock = Future(), 0, threading.Lock()
+        self._held: list[dict[str, tuple[tuple[str, ...], np.ndarray]]] = []
+        self._held_since, self._gate_open = 0.0, None if cfg.wait_for_subscribers > 0 else 0
         self.run_id, self.instance, self.segment = cfg.run_id or new_id(), new_id(), 0
         self.pubs = {k: self.create_publisher(Float64MultiArray, c.topic(k).name, qos_profile(c.topic(k)))
                      for k in cmap.keys}
@@ -76,9 +78,29 @@ class UdpSource(Node):
         else:
             log.info(text)
 
-    def _publish(self, blocks: dict[str, tuple[tuple[str, ...], np.ndarray]]) -> None:
-        for key, (cols, data) in blocks.items():
-            self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data, run=self.run_id))
+    def _publish(self, blocks: dict[str, tuple[tuple[str, ...], np.ndarray]] | None) -> None:
+        """Publish (from the receiver thread; {} from the timer, None at the end). The first blocks wait, bounded,
+        for the table motion's subscribers: DDS matches this new publisher with each of them late, and what it
+        publishes before is lost (a live run lost its first 0.8 s)."""
+        with self._lock:  # held while publishing: the timer and the receiver thread never reorder blocks
+            if blocks:
+                if not self._held:
+                    self._held_since = time.monotonic()
+                self._held.append(blocks)
+            if self._gate_open is None:
+                matched = self.pubs["table_motion"].get_subscription_count()
+                waited = time.monotonic() - self._held_since if self._held else 0.0
+                if matched < self.cfg.wait_for_subscribers and blocks is not None and (
+                        not self._held or waited < self.cfg.wait_timeout_s):
+                    return
+                if matched < self.cfg.wait_for_subscribers:
+                    self.get_logger().warning(f"the table motion has {matched} of {self.cfg.wait_for_subscribers} "
+                                              f"subscribers after {waited:.1f} s: publishing anyway")
+                self._gate_open = matched
+            held, self._held = self._held, []
+            for item in held:
+                for key, (cols, data) in item.items():
+                    self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data, run=self.run_id))
 
     def _restarted(self) -> None:
         """A new source instance: the twin ends the run segment (as for a restarted table source)."""
@@ -95,6 +117,8 @@ class UdpSource(Node):
             return
         now, s = time.monotonic(), self.stream
         s.tick(now)
+        if self._gate_open is None and self._held:
+            self._publish({})  # the subscribers may have matched with no datagram since
         if not self._started and s.counts.datagrams:
             self._started = now
             self._set_status("running", t_start=s.t_first)
@@ -123,6 +147,7 @@ class UdpSource(Node):
         if self.done.done():
             return
         self.stream.stop()
+        self._publish(None)  # what waited for the subscribers goes first
         for key, pub in self.pubs.items():
             cols = self.contract.topic(key).columns or ("t",)
             pub.publish(fill_float64_multiarray(Float64MultiArray(), cols, np.empty((0, len(cols))), run=self.run_id))

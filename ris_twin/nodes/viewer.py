@@ -172,7 +172,9 @@ class ViewerNode(Node):
         self.finished = True
         r = self.stream.finish(time.monotonic())
         self.get_logger().info(f"live view: {r.samples} twin samples (t = {r.t_twin[0]:.4f} .. {r.t_twin[1]:.4f} s), {r.frames_sent} of {r.frames_due} 3D frames "
-                               f"shown ({r.frames_dropped} dropped), {r.ticks} ticks, {r.alarms} alarm rows")
+                               f"shown ({r.frames_dropped} dropped), {r.ticks} ticks, {r.alarms} alarm rows"
+                               + (f"; {r.twin_unshown} twin rows came after their stamps were shown without the "
+                                  "twin (not shown)" if r.twin_unshown else ""))
 
     def close(self) -> None:
         """Finish the stream and stop a web viewer this node started (a native viewer stays open)."""

@@ -7,7 +7,9 @@ from rerun.blueprint.components import AbsoluteTimeRange
 __all__ = ["default_blueprint"]
 
 
-def _time_panel(focus: tuple[float, float] | None) -> rrb.TimePanel:
+def _time_panel(focus: tuple[float, float] | None, follow: bool = False) -> rrb.TimePanel:
+    if follow:  # a live view: the cursor stays on the newest data (a file copied mid-run opens there too)
+        return rrb.TimePanel(state="collapsed", timeline="time", play_state="following")
     if focus is None:
         return rrb.TimePanel(state="collapsed", timeline="time")
     lo, hi = (round(x * 1e9) for x in focus)
@@ -16,7 +18,7 @@ def _time_panel(focus: tuple[float, float] | None) -> rrb.TimePanel:
 
 def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = True,
                       loop_bounds: tuple[float, float, float, float] | None = None,
-                      focus: tuple[float, float] | None = None) -> rrb.Blueprint:
+                      focus: tuple[float, float] | None = None, follow: bool = False) -> rrb.Blueprint:
     """3D scene large on the left, time series stacked on the right, alarms and the loop below.
 
     Args:
@@ -31,6 +33,7 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
             cursor, and a looping selection does not move the cursor into it (tried), so the viewer
             still opens playing from the start; the static ball paths and peak pose of the 3D view
             show the response at any cursor. None: no selection.
+        follow: a live view: the time cursor follows the newest data (``play_state`` following).
 
     Returns:
         The blueprint (pass to ``RecordingStream.save(default_blueprint=...)``/``send_blueprint``).
@@ -67,7 +70,7 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
             bottom,
             row_shares=[3, 1],
         ),
-        _time_panel(focus),
+        _time_panel(focus, follow),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         collapse_panels=False,

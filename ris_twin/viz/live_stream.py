@@ -57,14 +57,16 @@ class LiveViewConfig:
         trail_s: ball trails (s), >= 0.
         burst_frames: frames a tick may send after a late tick (token bucket size), >= 1.
         twin_wait_s: show the table alone when no twin row arrived for this long (s, wall, counted from the
-            first table row), > 0. Twin rows of stamps already shown table-alone are not shown.
+            first table row), > 0. Twin rows of stamps already shown table-alone are not shown (counted in
+            ``LiveReport.twin_unshown``). 10 s: longer than the twin holds its input for its subscribers
+            (5 s) plus its start; 3 s lost the first 0.5-1.7 s of twin rows in half of loaded rate-max runs.
     """
 
     display_rate_hz: float = 30.0
     series_rate_hz: float = 200.0
     trail_s: float = 0.5
     burst_frames: int = 3
-    twin_wait_s: float = 3.0
+    twin_wait_s: float = 10.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.display_rate_hz) and 0 < self.display_rate_hz <= 240):  # noqa: PLR2004
@@ -87,7 +89,8 @@ class LiveReport:
         ticks: display ticks. windows: windows logged. frames_due: 3D frames of the samples received
         (``display_rate_hz`` per second of sample time). frames_sent: 3D frames logged. samples: twin
         rows logged. table_rows: table rows logged. alarms: alarm-log rows. rows: entity -> rows (after
-        :meth:`LiveStream.finish`). t_twin: first and last twin stamp logged (s).
+        :meth:`LiveStream.finish`). t_twin: first and last twin stamp logged (s). twin_unshown: twin rows
+        that came after their stamps had been shown table-alone (not shown).
     """
 
     ticks: int = 0
@@ -99,6 +102,7 @@ class LiveReport:
     alarms: int = 0
     rows: dict[str, int] = field(default_factory=dict)
     t_twin: tuple[float, float] = (math.inf, -math.inf)
+    twin_unshown: int = 0
 
     @property
     def frames_dropped(self) -> int:
@@ -130,6 +134,7 @@ class LiveStream:
         self._last_tick: float | None = None
         self._twin_wall = self._table_wall = -math.inf
         self._edge = -math.inf
+        self._table_last = -math.inf  # the newest table stamp received: twin rows wait for their table rows
         self._t_range = (math.inf, -math.inf)
         self._limit_t = -math.inf
         self._loop_wall = -math.inf
@@ -171,8 +176,10 @@ class LiveStream:
             self._twin_wall = now
         if data.shape[0] == 0:
             return
-        if key == "table_motion" and self._table_wall == -math.inf:
-            self._table_wall = now  # the twin's silence counts from the first input row
+        if key == "table_motion":
+            self._table_last = max(self._table_last, float(data[-1, 0]))
+            if self._table_wall == -math.inf:
+                self._table_wall = now  # the twin's silence counts from the first input row
         self._cols[key] = cols
         self._pending.setdefault(key, []).append(np.asarray(data, dtype=np.float64))
 
@@ -193,8 +200,10 @@ class LiveStream:
     def _window(self, now: float) -> RunData | None:
         assert self._run is not None  # noqa: S101 - only after test_info
         twin = self._pending.get("twin_block")
-        if twin:
-            edge = max(float(a[-1, 0]) for a in twin)
+        if twin:  # up to the twin's last stamp whose table rows have come (a twin block can overtake them)
+            edge = min(max(float(a[-1, 0]) for a in twin), self._table_last)
+            if edge < min(float(a[0, 0]) for a in twin):
+                return None
         elif now - max(self._twin_wall, self._table_wall) > self.cfg.twin_wait_s and self._pending.get("table_motion"):
             edge = max(float(a[-1, 0]) for a in self._pending["table_motion"])
         else:
@@ -230,6 +239,8 @@ class LiveStream:
         if self.logger is None:
             return None
         w = self._window(now)
+        if w is not None and "table_motion" not in w.blocks and "twin_block" in w.blocks:
+            rep.twin_unshown += len(w.blocks["twin_block"])
         if w is not None and "table_motion" in w.blocks:
             due, sent = self.logger.add(w, max_frames=int(self._tokens + 1e-9))
             self._tokens -= sent
@@ -268,6 +279,7 @@ class LiveStream:
         if self.logger is None:
             return self.report
         self._twin_wall = self._table_wall = -math.inf
+        self._table_last = math.inf  # the run is over: no table row is still coming
         self._tokens = float(self.cfg.burst_frames)  # the run is over: the last rows get a full bucket
         for _ in range(3):  # the twin's last rows, then the table rows after them
             if not any(self._pending.values()):

@@ -43,9 +43,11 @@ def test_live_stream_saved_and_verified(live_view: tuple[Path, Path, str]) -> No
     t0, t1 = float(m.group(2)), float(m.group(3))
     n = open_bag(bag).read_blocks("/ris/twin/block")[1].shape[0]
     assert n == 4 * 1024 + 1  # the twin: every sample
-    # the viewer: every twin sample from its first to the end, contiguous. KNOWN GAP: at rate max on a loaded
-    # machine it missed the first 0.5-1.7 s in about half of the runs (cause not found yet), so the start is not asserted
-    assert t1 == 4.0 and samples == round(1024 * (t1 - t0)) + 1, (samples, t0, t1)
+    # the viewer: every twin sample. With a 3-s twin_wait_s it missed the first 0.5-1.7 s in about half of the
+    # loaded rate-max runs: the twin held its input longer than that for its subscribers, the table was shown
+    # alone and the twin rows of those stamps were then not shown (now 10 s, and such rows are counted)
+    assert "twin rows came after" not in stdout, stdout
+    assert (t0, t1) == (0.0, 4.0) and samples == n, (samples, t0, t1)
     assert due == -(-samples // round(1024 / 30)) and sent + dropped == due and sent > 0
 
 
