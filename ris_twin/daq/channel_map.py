@@ -205,7 +205,7 @@ class ChannelMap:
             DaqError: not an (n, C) array.
         """
         a = np.asarray(raw, dtype=np.float64)
-        if a.ndim != 2 or a.shape[1] != self.n_channels:  # noqa: PLR2004
+        if a.ndim != 2 or a.shape[1] != self.n_channels:
             raise DaqError("frames", f"shape {a.shape}", f"must be (n, {self.n_channels}): the map's channels",
                            self.source)
         fac = np.array([c.factor for c in self.channels])

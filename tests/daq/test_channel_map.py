@@ -22,7 +22,7 @@ def thesis() -> dict:
 
 
 @pytest.fixture(scope="module")
-def test90():  # noqa: ANN201 - a SyntheticTest
+def test90():
     return synthetic_test(load_preset("single"), load_motion("pulse"), 90.0, rate_hz=1024,
                           noise=SensorNoise(2e-5, 2e-4, 0.02, seed=3), duration=4.0)
 
@@ -42,7 +42,7 @@ def test_the_thesis_map_has_the_eleven_channels_of_ch_2_3() -> None:
     assert m.zero_samples == round(0.05 * 4096)
 
 
-def test_volts_and_back_recover_the_streams_to_round_off(test90) -> None:  # noqa: ANN001
+def test_volts_and_back_recover_the_streams_to_round_off(test90) -> None:
     """The inverse chain (what daq-send and the example recordings use) and the conversion are inverse:
     SI -> volts -> SI returns the streams; the string pots' initial travel (15 in) is zeroed away."""
     m = load_channel_map()
@@ -61,7 +61,7 @@ def test_volts_and_back_recover_the_streams_to_round_off(test90) -> None:  # noq
     assert np.abs(out["table_motion"][1][:, 2]).max() == 0.0
 
 
-def test_streaming_in_blocks_equals_the_whole_recording(test90) -> None:  # noqa: ANN001
+def test_streaming_in_blocks_equals_the_whole_recording(test90) -> None:
     """The UDP path pushes one datagram at a time; the first samples wait for the zero window."""
     m = load_channel_map()
     raw = m.to_raw(test90.t, test90.d, test90.a, test90.string_pots, test90.platform_accel, direction_deg=90.0)
@@ -90,7 +90,7 @@ def test_a_run_shorter_than_the_zero_window_is_flushed() -> None:
     assert out["string_pots"][1].shape == (10, 4) and np.abs(out["string_pots"][1][:, 1:]).max() < 1e-12
 
 
-def _bad(thesis: dict, edit) -> DaqError:  # noqa: ANN001
+def _bad(thesis: dict, edit) -> DaqError:
     doc = copy.deepcopy(thesis)
     edit(doc)
     with pytest.raises(DaqError) as err:
@@ -117,7 +117,7 @@ def _bad(thesis: dict, edit) -> DaqError:  # noqa: ANN001
     (lambda d: d.update(colour="red"), "colour", "not a channel map key"),
     (lambda d: d["channels"][0].update(gain=2), "channels[0].gain", "not a channel key"),
 ])
-def test_a_wrong_map_is_refused_with_the_field_named(thesis: dict, edit, field: str, words: str) -> None:  # noqa: ANN001
+def test_a_wrong_map_is_refused_with_the_field_named(thesis: dict, edit, field: str, words: str) -> None:
     err = _bad(thesis, edit)
     assert err.field == field and words in str(err), str(err)
     assert "bad.yaml" in str(err)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +46,7 @@ def test_live_twins_the_daq_stream_and_records_it(tmp_path: Path) -> None:
         assert any(f"udp://127.0.0.1:{port}" in ln for ln in lines), "".join(lines)
         sent = subprocess.run(_cli("daq-send", "--port", str(port), "--motion", "pulse", "--direction", "side-to-side",
                                    "--duration", "3", "--quiet"), env=ros_env(DOMAIN), cwd=REPO, capture_output=True,
-                              text=True, timeout=60)
+                              text=True, timeout=60, check=False)
         assert sent.returncode == 0, sent.stdout + sent.stderr
         out, _ = live.communicate(timeout=90)
         lines.append(out)
@@ -64,7 +63,7 @@ def test_live_twins_the_daq_stream_and_records_it(tmp_path: Path) -> None:
             if topic == "/ris/test_info":
                 info = info_doc(msg.data) if info is None else info
                 continue
-            cols, data = decode_block(msg)
+            _cols, data = decode_block(msg)
             if data.shape[0]:
                 rows.append(data)
     assert info is not None and info["source"] == "udp", info
