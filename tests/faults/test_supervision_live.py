@@ -28,7 +28,7 @@ from tests.nodes._ros import REPO, ros_env
 
 RIS_TWIN = str(Path(sys.executable).with_name("ris-twin"))
 REAL_TIME = ["--motion", "pulse", "--rate", "1", "--duration", "10", "--sample-rate", "1024"]
-NODES = ("recorder", "twin", "table_source")
+NODES = ("recorder", "twin", "table_source", "viewer")
 
 
 class Live:

@@ -31,6 +31,12 @@ def _sample(spec) -> dict:
         "geometry_msgs/msg/PoseStamped": {"header": header, "pose": {"position": {"x": 0.5}, "orientation": {"z": 0.1, "w": 0.99}}},
         "geometry_msgs/msg/PoseArray": {"header": header, "poses": [{"position": {"x": 1.0}}, {"position": {"y": 2.0}}]},
         "diagnostic_msgs/msg/DiagnosticArray": {"header": header, "status": [{"level": 1, "name": "impact_predicted", "values": [{"key": "margin", "value": "0.01"}]}]},
+        "visualization_msgs/msg/MarkerArray": {"markers": [
+            {"header": header, "ns": "bowls", "id": 3, "type": 3, "action": 0,
+             "pose": {"position": {"x": 0.2}, "orientation": {"w": 1.0}}, "scale": {"x": 0.18, "y": 0.18, "z": 0.01},
+             "color": {"r": 0.5, "g": 0.5, "b": 0.5, "a": 1.0}},
+            {"header": header, "ns": "balls", "id": 0, "type": 7, "action": 0, "pose": {"orientation": {"w": 1.0}},
+             "scale": {"x": 0.05, "y": 0.05, "z": 0.05}, "points": [{"x": 0.1, "y": 0.2, "z": 0.03}]}]},
     }[spec.type]
 
 
