@@ -259,7 +259,7 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         nodes["twin"].update(run_id=run_id)
         nodes["ris_recorder"].update(run_id=run_id)
         nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
-        nodes["twin"]["wait_for_subscribers"] = 2  # the runner and the recorder (at most 5 s; see docs/twin.md)
+        nodes["twin"]["wait_for_subscribers"] = 3  # the runner, the recorder, the viewer (at most 5 s; docs/twin.md)
         udp = getattr(args, "source", "table") == "udp"
         if udp:
             _udp_nodes(args, nodes, run_id)
