@@ -14,6 +14,10 @@ qos_profiles:
   stream: {reliability: reliable, durability: volatile, depth: 1000}
   latched: {reliability: reliable, durability: transient_local, depth: 1}
   state: {reliability: reliable, durability: volatile, depth: 50}
+  # the twin's output: a reader that matches the writer late (a restarted twin matches each reader on the
+  # reader's own schedule, up to 3 s late) is sent the writer's history, in order (1000 blocks = 15.6 s at
+  # 4096 Hz and 64 samples a block); a VOLATILE reader lost those rows
+  history: {reliability: reliable, durability: transient_local, depth: 1000}
 topics:
   table_motion:
     name: /ris/table/motion
@@ -60,12 +64,21 @@ topics:
   twin_block:
     name: /ris/twin/block
     type: std_msgs/msg/Float64MultiArray
-    qos: stream
+    qos: history
     rate_hz: 4096
     block: true
     columns: dynamic   # t, the 6+2n states (eq 5.2 names), ddu_x, ddu_y, ddtheta, a_1x, a_1y, ... a_Nx, a_Ny
     frame: table
     description: Every integrated sample, with the input sample's stamp (the equivalence contract).
+  forecast:
+    name: /ris/twin/forecast
+    type: std_msgs/msg/Float64MultiArray
+    qos: state
+    rate_hz: 20
+    block: true
+    columns: dynamic   # t, u_x, u_y, theta, r_1x, r_1y, ..., r_nx, r_ny, lip_offset
+    frame: table
+    description: The impact forecast's trajectory (twin with --forecast), 50 Hz over the horizon from the stamp of row 0, ending at the first sample within the margin of a lip; its figures (time to impact, bearing, bowl, band) are the impact_forecast status on /ris/twin/alarms. An empty block = no forecast.
   twin_state:
     name: /ris/twin/state
     type: sensor_msgs/msg/JointState
@@ -115,7 +128,7 @@ topics:
     type: diagnostic_msgs/msg/DiagnosticArray
     qos: {reliability: reliable, durability: transient_local, depth: 20}
     rate_hz: 50
-    description: One DiagnosticStatus per alarm kind (impact_predicted, displacement_margin, acceleration, measured_impact, health).
+    description: One DiagnosticStatus per alarm kind (impact_predicted, displacement_margin, acceleration, measured_impact, health; impact_forecast with --forecast).
   twin_ready:
     name: /ris/twin/ready
     type: std_msgs/msg/String

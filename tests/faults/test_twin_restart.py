@@ -84,10 +84,10 @@ def test_real_time_twin_restart_starts_from_the_measured_pose(tmp_path: Path) ->
     rest = r["rest"]  # what the old twin did: start again from rest at the same sample
     c, d = by_stamp(rest, r["ref"])
     du_rest = np.hypot(c[:, 1] - d[:, 1], c[:, 2] - d[:, 2])
-    # The listener may hear the restarted twin late: DDS matches its new block publisher with each reader on
-    # the reader's own schedule, and a VOLATILE reader loses what was sent before (seen: the first 1.4-3.2 s in
-    # about 1 restart of 8; the twin's wait_for_subscribers counts the writer's side of the match only). The
-    # figures at the restart are asserted when the listener has them; the missed span is printed either way.
+    # The listener hears the restarted twin from its first row: DDS matches the new block publisher with each
+    # reader on the reader's own schedule (up to 3 s late, about 1 restart in 8), and /ris/twin/block is
+    # TRANSIENT_LOCAL (1000 blocks of history) so that a late reader is sent what came before, in order. A
+    # VOLATILE block topic lost the first 1.4-3.2 s of the restarted twin in those restarts.
     missed = float(a[0, 0] - t0) if a.shape[0] else float("inf")
     w = (a[:, 0] > t0) & (a[:, 0] <= t0 + 1.0)
     wr = (c[:, 0] > t0) & (c[:, 0] <= t0 + 1.0)
@@ -100,13 +100,13 @@ def test_real_time_twin_restart_starts_from_the_measured_pose(tmp_path: Path) ->
           f"after restart {1e3 * du.max():.1f} mm (from rest: {1e3 * du_rest.max():.1f} mm), rms "
           f"{1e3 * np.sqrt(np.mean(du ** 2)):.1f} mm (from rest {1e3 * np.sqrt(np.mean(du_rest ** 2)):.1f} mm), "
           f"theta {np.abs(a[:, 3] - b[:, 3]).max():.4f} rad")
-    if missed <= 1.0 / 1024 + 1e-9:
-        # the measured pose: 0.02-0.7 mm in most runs; 3.8 and 6.7 mm (loaded machine) were seen
-        assert du[i0] <= 0.025
-        # over the first second: 4-24 mm were seen in 22 runs (against 13-160 mm from rest at the same sample:
-        # when the platform is slow at the restart, rest is not worse). The error grows from the pose's
-        # 0.1-1 mm because the start's rates and ball positions are off (docs/twin.md).
-        assert e1 <= 0.040
+    assert missed <= 1.0 / 1024 + 1e-9, f"the listener missed the restarted twin's first {missed:.3f} s"
+    # the measured pose: 0.02-0.7 mm in most runs; 3.8 and 6.7 mm (loaded machine) were seen
+    assert du[i0] <= 0.025
+    # over the first second: 4-24 mm were seen in 22 runs (against 13-160 mm from rest at the same sample:
+    # when the platform is slow at the restart, rest is not worse). The error grows from the pose's
+    # 0.1-1 mm because the start's rates and ball positions are off (docs/twin.md).
+    assert e1 <= 0.040
     # over the rest of the test the error is set by the model's sensitivity to theta and the balls' positions,
     # which no pose measures: 25-45 mm were seen against 64-146 mm from rest (a CI run gave 44.8 against
     # 81.9 mm, failing an earlier 'half' bound). The measured pose must not be worse than rest.

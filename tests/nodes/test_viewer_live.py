@@ -47,9 +47,9 @@ def test_live_stream_saved_and_verified(live_view: tuple[Path, Path, str]) -> No
     # loaded rate-max runs: the twin held its input longer than that for its subscribers, the table was shown
     # alone and the twin rows of those stamps were then not shown (now 10 s, and such rows are counted)
     assert "twin rows came after" not in stdout, stdout
-    # every twin row the viewer received is shown, contiguous to the end; its reader can still match the twin's
-    # writer late and miss the first rows (the late-reader gap of docs/twin.md), so t0 = 0 is not asserted
-    assert t1 == 4.0 and samples == round(1024 * (t1 - t0)) + 1, (samples, t0, t1)
+    # every twin row is shown, from the first: a reader matching the twin's writer late is sent the block
+    # topic's history (TRANSIENT_LOCAL, docs/twin.md); with a VOLATILE topic a CI run showed 0.67 .. 4 s only
+    assert t0 == 0.0 and t1 == 4.0 and samples == round(1024 * (t1 - t0)) + 1, (samples, t0, t1)
     print(f"viewer: twin rows {t0:.3f} .. {t1:.3f} s of 0 .. 4 s")
     assert due == -(-samples // round(1024 / 30)) and sent + dropped == due and sent > 0
 
