@@ -23,3 +23,13 @@ twin:
     info_wait_s: 2.0    # blocks of a run wait this long for its /ris/test_info (s, wall time)  [0, 60]
     wait_for_subscribers: 0    # hold the input until /ris/twin/block has this many subscribers (the recorder: a restarted twin's publisher matches late)  [0, 100]
     subscriber_wait_s: 5.0    # hold the input for at most this long for those subscribers (s)  [0, 60]
+    forecast: false    # impact forecast: integrate the rest of the drive ahead from the estimated state (/ris/twin/forecast, alarm impact_forecast)
+    forecast_rate_hz: 20.0    # forecasts per second of sample stamps (Hz)  [0.1, 200]
+    forecast_horizon_s: 3.0    # how far each forecast looks ahead (s)  [0.1, 30]
+    forecast_margin_m: 0.005    # warn when a forecast ball comes within this of the lip (m)  [0, 0.5]
+    forecast_band_gain: 0.1    # the forecast band: the drive's gain x (1 -+ this); 0 = no band  [0, 0.5]
+    forecast_source: "estimated"    # the forecast's start: estimated (the observer: model + string pots) or open_loop (the twin's own state)
+    drive: ""    # the table's command (a motion spec: file:PATH, verteq2, pulse...); empty = the run's test_info motion_spec
+    drive_scale_percent: .nan    # the drive's scale (%); NaN = the run's
+    drive_direction: ""    # the drive's direction (a name or degrees); empty = the run's
+    drive_offset_s: 0.0    # the stamp at which the drive's t = 0 plays (s)  [-1e+06, 1e+06]

@@ -89,6 +89,22 @@ TWIN_PARAMS: tuple[ParamSpec, ...] = (
               "recorder: a restarted twin's publisher matches late)", 0, 100, read_only=True),
     ParamSpec("subscriber_wait_s", 5.0, "hold the input for at most this long for those subscribers (s)", 0.0, 60.0,
               read_only=True),
+    ParamSpec("forecast", False, "impact forecast: integrate the rest of the drive ahead from the estimated state "
+              "(/ris/twin/forecast, alarm impact_forecast)", read_only=True),
+    ParamSpec("forecast_rate_hz", 20.0, "forecasts per second of sample stamps (Hz)", 0.1, 200.0, read_only=True),
+    ParamSpec("forecast_horizon_s", 3.0, "how far each forecast looks ahead (s)", 0.1, 30.0, read_only=True),
+    ParamSpec("forecast_margin_m", 0.005, "warn when a forecast ball comes within this of the lip (m)", 0.0, 0.5,
+              read_only=True),
+    ParamSpec("forecast_band_gain", 0.1, "the forecast band: the drive's gain x (1 -+ this); 0 = no band", 0.0, 0.5,
+              read_only=True),
+    ParamSpec("forecast_source", "estimated", "the forecast's start: estimated (the observer: model + string pots) "
+              "or open_loop (the twin's own state)", read_only=True),
+    ParamSpec("drive", "", "the table's command (a motion spec: file:PATH, verteq2, pulse...); empty = the run's "
+              "test_info motion_spec", read_only=True),
+    ParamSpec("drive_scale_percent", math.nan, "the drive's scale (%); NaN = the run's", read_only=True),
+    ParamSpec("drive_direction", "", "the drive's direction (a name or degrees); empty = the run's",
+              read_only=True),
+    ParamSpec("drive_offset_s", 0.0, "the stamp at which the drive's t = 0 plays (s)", -1e6, 1e6, read_only=True),
 )
 
 
@@ -206,10 +222,24 @@ class TwinNodeConfig(_Common):
     info_wait_s: float
     wait_for_subscribers: int
     subscriber_wait_s: float
+    forecast: bool
+    forecast_rate_hz: float
+    forecast_horizon_s: float
+    forecast_margin_m: float
+    forecast_band_gain: float
+    forecast_source: str
+    drive: str
+    drive_scale_percent: float
+    drive_direction: str
+    drive_offset_s: float
 
     def __post_init__(self) -> None:
         self._check_common()
         self.alarm_config()
+        if self.forecast:
+            self.forecast_config()
+            if self.drive_direction.strip():
+                parse_direction(self.drive_direction, "drive_direction")
         if self.run_id:
             from ris_twin.io import sample_label
 
@@ -228,6 +258,26 @@ class TwinNodeConfig(_Common):
                              from_test_info=self.from_test_info, dead_input_s=self.dead_input_s,
                              start_timeout_s=self.start_timeout_s, run_id=self.run_id, checkpoints=ck,
                              info_wait_s=self.info_wait_s)
+
+    def forecast_config(self) -> Any:
+        """The forecast's ForecastConfig (validated there; its errors name the twin parameter)."""
+        from ris_twin.twin.lookahead import ForecastConfig
+
+        names = {"rate_hz": "forecast_rate_hz", "horizon_s": "forecast_horizon_s", "margin_m": "forecast_margin_m",
+                 "band_gain": "forecast_band_gain", "source": "forecast_source"}
+        try:
+            return ForecastConfig(rate_hz=self.forecast_rate_hz, horizon_s=self.forecast_horizon_s,
+                                  margin_m=self.forecast_margin_m, band_gain=self.forecast_band_gain,
+                                  source=self.forecast_source)
+        except RisTwinError as exc:
+            name = names.get(exc.field.rsplit(".", 1)[-1], exc.field)
+            raise NodeConfigError(name, exc.value, exc.rule) from None
+
+    def drive_spec(self) -> Any:
+        """Where the forecast's drive comes from."""
+        from ris_twin.twin.lookahead import DriveSpec
+
+        return DriveSpec(self.drive, self.drive_scale_percent, self.drive_direction, self.drive_offset_s)
 
     def alarm_config(self) -> Any:
         """The engine's AlarmConfig (validated there)."""

@@ -86,6 +86,26 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
                         "viewer (rerun+http://HOST:PORT/proxy)")
     g.add_argument("--view-save", metavar="RUN.rrd", type=_rrd, default=None,
                    help="also save the live Rerun stream to this file (works without --view)")
+    f = parser.add_argument_group("impact forecast (docs/forecast.md)")
+    f.add_argument("--forecast", action="store_true",
+                   help="look ahead: 20 times a second, integrate the rest of the drive from the estimated state and "
+                        "warn (impact_forecast) when a ball will come within --forecast-margin of a lip")
+    f.add_argument("--horizon", type=_span("--horizon", 0.1, 30.0), default=3.0, metavar="S",
+                   help="how far each forecast looks ahead, in [0.1, 30] s (default 3)")
+    f.add_argument("--forecast-margin", type=_span("--forecast-margin", 0.0, 0.05), default=0.005, metavar="M",
+                   help="warn when a forecast ball comes within this of the lip, in [0, 0.05] m (default 0.005)")
+    f.add_argument("--forecast-source", choices=("estimated", "open_loop"), default="estimated",
+                   help="the forecast's start: estimated (the model corrected by the string pots; default) or "
+                        "open_loop (the twin's own state)")
+    f.add_argument("--drive", metavar="SPEC", default="",
+                   help="the table's command for the forecast (file:PATH, verteq2, pulse, ...); default: the motion the "
+                        "run's test_info names (a simulated test's own motion, a replayed bag's recorded one)")
+    f.add_argument("--drive-scale", type=_span("--drive-scale", 0.0, 1000.0), default=math.nan, metavar="P",
+                   help="the drive's scale in %% (default: the run's)")
+    f.add_argument("--drive-direction", default="", metavar="D",
+                   help="the drive's direction, a name or degrees (default: the run's)")
+    f.add_argument("--drive-offset", type=_span("--drive-offset", -1e6, 1e6), default=0.0, metavar="S",
+                   help="the sample stamp at which the drive's t = 0 plays (s, default 0)")
     d = parser.add_argument_group("the lab's DAQ (--source udp)")
     d.add_argument("--source", choices=("table", "udp"), default="table",
                    help="table: table_source simulates the motion or replays --replay (default); udp: udp_source "
@@ -99,6 +119,31 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
     d.add_argument("--udp-idle-end", type=_idle, default=5.0, metavar="S",
                    help="the run ends after this long without a datagram once streaming started (default 5 s; 0 = "
                         "until Ctrl-C)")
+
+
+def _span(option: str, lo: float, hi: float) -> Any:
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f"{option} {text}: must be a number in [{lo:g}, {hi:g}]")
+        return v
+    return parse
+
+
+def _forecast_params(args: argparse.Namespace) -> dict[str, Any]:
+    """The twin's forecast parameters from ``--forecast`` and its options (none without it)."""
+    if not getattr(args, "forecast", False):
+        return {}
+    if args.drive_direction:
+        from ris_twin.motion import parse_direction
+
+        parse_direction(args.drive_direction, "--drive-direction")
+    return {"forecast": True, "forecast_horizon_s": float(args.horizon), "forecast_margin_m": float(args.forecast_margin),
+            "forecast_source": args.forecast_source, "drive": args.drive, "drive_scale_percent": float(args.drive_scale),
+            "drive_direction": args.drive_direction, "drive_offset_s": float(args.drive_offset)}
 
 
 def _port(text: str) -> int:
@@ -207,11 +252,28 @@ def _recorded_platform(bag: Path, runner: RunnerNode) -> PlatformParams | None:
     return None
 
 
+def _forecast_summary(runner: RunnerNode, r: Any, echo: Any) -> None:
+    """The first impact_forecast warning and its lead on the twin's first impact (none: nothing said)."""
+    warns = [(s, m) for k, lv, s, m in runner.raised if k == "impact_forecast" and lv > 0]
+    if not warns:
+        if "impact_forecast" in runner.levels:
+            echo("impact forecast: no warning")
+        return
+    t_w = float(warns[0][0] or "nan")
+    if r is not None and r.impact:
+        echo(f"impact forecast: first warning at t = {t_w:.3f} s, {r.impact_time_s - t_w:.2f} s before the twin's "
+             f"first impact (t = {r.impact_time_s:.3f} s); {len(warns)} warning(s)")
+    else:
+        echo(f"impact forecast: first warning at t = {t_w:.3f} s; the twin predicted no impact (a false warning, "
+             f"or the test stopped first); {len(warns)} warning(s)")
+
+
 def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -> None:
     from ris_twin.io import open_bag
 
     params = _recorded_platform(bag, runner) or params
     cols, rows = runner.table()
+    r = None
     if rows.shape[0]:
         ns = params.n_states
         i_acc = cols.index("ddu_x")
@@ -222,6 +284,7 @@ def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -
             else "no"
         echo(f"summary: {rows.shape[0]} samples, t = {rows[0, 0]:.4f} .. {rows[-1, 0]:.4f} s; a_max = "
              f"{a_max_g:.4f} g, d_max = {r.d_max_m:.4f} m, theta_max = {r.theta_max_rad:.5f} rad, impact: {hit}")
+    _forecast_summary(runner, r, echo)
     raised = sorted({(k, lv) for k, lv, _s, _m in runner.raised})
     echo("alarms raised: " + (", ".join(f"{k} (level {lv})" for k, lv in raised) or "none"))
     try:
@@ -256,7 +319,7 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
                              duration=duration, bag=bag)
         run_id = new_id()  # the run's identity: test_info announces it, every block carries it
         nodes["table_source"].update(run_id=run_id, wait_for_twin=True)
-        nodes["twin"].update(run_id=run_id)
+        nodes["twin"].update(run_id=run_id, **_forecast_params(args))
         nodes["ris_recorder"].update(run_id=run_id)
         nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
         nodes["twin"]["wait_for_subscribers"] = 3  # the runner, the recorder, the viewer (at most 5 s; docs/twin.md)

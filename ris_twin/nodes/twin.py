@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 
 import numpy as np
 import rclpy
@@ -28,7 +29,7 @@ from ris_twin.twin.session import END_OF_RUN, TwinCore
 INPUTS = ("table_motion", *SENSORS)
 OUTPUTS = {"twin_block": Float64MultiArray, "twin_state": JointState, "platform_pose": PoseStamped,
            "balls": PoseArray, "cabinet_accel": JointState, "measured_pose": PoseStamped,
-           "residual": JointState, "alarms": DiagnosticArray, "twin_ready": String}
+           "residual": JointState, "alarms": DiagnosticArray, "twin_ready": String, "forecast": Float64MultiArray}
 
 
 class TwinNode(Node):
@@ -56,10 +57,43 @@ class TwinNode(Node):
         self._graph_checked = self._dirty = False
         self._ready_sent: object = None
         self._timer = self.create_timer(1.0 / self.cfg.output_rate_hz, self._tick)
+        self.forecast_status: dict = {}
+        self._pub_lock = threading.Lock()  # the forecast thread publishes alarms too
+        self.forecast = None
+        if self.cfg.forecast:
+            from ris_twin.twin.forecast_service import ForecastService
+
+            self.forecast = ForecastService(self.cfg.forecast_config(), self.cfg.drive_spec(), self._on_forecast,
+                                            self.get_logger().info)
+            self.core.attach_forecast(self.forecast)
         install_parent_watchdog(self)
         self._announce()
         self.get_logger().info(f"twin ready: {self.cfg.preset}, {self.cfg.direction}, run "
                                f"{self.cfg.run_id[:8] or '(the announced one)'}, {self.cfg.output_rate_hz:g} Hz")
+
+    def _on_forecast(self, res: object, events: list, rows: np.ndarray) -> None:
+        """A forecast (on the forecast thread): its trajectory, and the alarm at once when it changed."""
+        from ris_twin.twin.lookahead import FORECAST_KIND, forecast_columns
+
+        mon = self.forecast.monitor if self.forecast is not None else None
+        if mon is None:
+            return
+        run = self.core.run_id
+        cols = forecast_columns(mon.params.n_bearings)
+        with self._pub_lock:
+            self.forecast_status = {FORECAST_KIND: mon.status}
+            self.pubs["forecast"].publish(fill_float64_multiarray(Float64MultiArray(), cols, rows, run=run))
+            for ev in events:
+                text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
+                if ev.level:
+                    self.get_logger().warning(text)
+                else:
+                    self.get_logger().info(text)
+            if events:
+                self.pubs["alarms"].publish(m.alarm_array(mon.status.stamp, self._statuses(), run))
+
+    def _statuses(self) -> dict:
+        return {**self.core.status, **self.forecast_status}
 
     def _apply(self, cfg: TwinNodeConfig) -> None:
         rate_changed = cfg.output_rate_hz != self.cfg.output_rate_hz
@@ -162,7 +196,8 @@ class TwinNode(Node):
                 self.get_logger().info(text)
         self.core.new_events.clear()
         if self.core.status:
-            self.pubs["alarms"].publish(m.alarm_array(stamp, self.core.status, self.core.run_id))
+            with self._pub_lock:
+                self.pubs["alarms"].publish(m.alarm_array(stamp, self._statuses(), self.core.run_id))
 
     def _tick(self) -> None:
         if not self.gate.open:  # no liveness alarms while the input waits for the outputs' subscribers
@@ -182,11 +217,21 @@ class TwinNode(Node):
             self.pubs["measured_pose"].publish(m.pose_stamped(t, frame, out.measured[-1]))
         if out.residual is not None:
             self.pubs["residual"].publish(m.joint_state(t, frame, m.RESIDUAL_NAMES, out.residual[-1]))
-        self.pubs["alarms"].publish(m.alarm_array(t, self.core.status, self.core.run_id))
+        with self._pub_lock:
+            self.pubs["alarms"].publish(m.alarm_array(t, self._statuses(), self.core.run_id))
 
     def close(self) -> None:
-        """Keep the last state for a restart (a run that ended stays ended)."""
+        """Keep the last state for a restart (a run that ended stays ended); stop the forecast thread."""
         self.core.save_checkpoint()
+        if self.forecast is not None:
+            self.forecast.close()
+            s = self.forecast.summary()
+            if "jobs" in s:
+                fw = s["first_warning"]
+                self.get_logger().info(
+                    f"impact forecast: {s['done']} of {s['jobs']} forecasts run ({s['dropped']} late, dropped), "
+                    f"{s['warnings']} warnings" + (f", the first at t = {fw[0]:.3f} s ({fw[1]:.2f} s ahead)" if fw else "")
+                    + f"; compute p50 {1e3 * s['compute_p50_s']:.1f} ms, p99 {1e3 * s['compute_p99_s']:.1f} ms")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -151,13 +151,17 @@ class Forecaster:
         stride: 1 (default): one RK4 step per drive sample, the twin's own stepping (bit for bit).
             2: one step of 2 dt per two samples, the skipped sample as the step's midpoint value
             (RK4 on the sampled drive at half the rate: half the cost, contact resolved to 2 dt).
+        contact_m: the lip offset counted as a contact (m), in (0, r_max]; default r_max (the
+            twin's rule). A smaller value is a warning margin for model error: the forecast then
+            reports the first sample past r_max - margin (the physics, the lip spring at r_max, is
+            unchanged).
 
     Raises:
         TwinError: a bad ``dt``, ``trajectory_rate_hz``, ``chunk_s`` or ``stride`` (naming the argument).
     """
 
     def __init__(self, params: PlatformParams, dt: float, *, trajectory_rate_hz: float = 50.0,
-                 chunk_s: float = 0.25, stride: int = 1) -> None:
+                 chunk_s: float = 0.25, stride: int = 1, contact_m: float | None = None) -> None:
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt) and 0.0 < dt <= 0.05):
             raise TwinError("Forecaster.dt", dt, "must be a step in (0, 0.05] s")
         if isinstance(trajectory_rate_hz, bool) or not isinstance(trajectory_rate_hz, (int, float)) \
@@ -170,6 +174,12 @@ class Forecaster:
             raise TwinError("Forecaster.stride", stride, "must be 1 (the twin's step) or 2")
         if stride * dt > 0.05:  # noqa: PLR2004
             raise TwinError("Forecaster.stride", stride, f"gives a step {stride * dt:g} s > 0.05 s")
+        r_max = params.bowl.r_max
+        contact = r_max if contact_m is None else contact_m
+        if isinstance(contact, bool) or not isinstance(contact, (int, float)) \
+                or not (math.isfinite(contact) and 0.0 < contact <= r_max):
+            raise TwinError("Forecaster.contact_m", contact_m, f"must be a lip offset in (0, r_max = {r_max:g}] m")
+        self.contact_m = float(contact)
         self.params = params
         self.dt = float(dt)
         self.stride = int(stride)
@@ -180,7 +190,7 @@ class Forecaster:
         self._decim = max(1, round(1.0 / (float(trajectory_rate_hz) * self.step)))
         self._chunk = self.stride * max(1, round(float(chunk_s) / self.step))
         self._max_a = MAX_DRIVE_G * params.gravity
-        self._screen2 = (params.bowl.r_max - _SCREEN_M) ** 2
+        self._screen2 = (self.contact_m - _SCREEN_M) ** 2
 
     def _check(self, t0: float, ag0: NDArray[np.float64], state: NDArray[np.float64],
                drive: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -212,7 +222,7 @@ class Forecaster:
             return None
         lip = lip_offsets(states[cand], self._xi)
         off = lip.offset
-        hit = (off > self.params.bowl.r_max).any(axis=1)
+        hit = (off > self.contact_m).any(axis=1)
         if not hit.any():
             return None
         j = int(np.argmax(hit))

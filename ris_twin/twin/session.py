@@ -167,6 +167,8 @@ class TwinCore:
         self._ckpt_dir: Path | None = None if cfg.checkpoints is None else checkpoint_dir(cfg.checkpoints)
         self._ckpt_failed = False
         self._ready: Ready | None = None
+        self.forecast: Any = None  # a ris_twin.twin.forecast_service.ForecastService the node attaches (issue 11)
+        self._forecast_bound: object = None
         self._build()
 
     # ------------------------------------------------------------------ what the node reads
@@ -392,8 +394,24 @@ class TwinCore:
             tc = TwinConfig(params=self._platform, sample_dt=1.0 / self._rate, direction_deg=self._direction,
                             alarms=self._alarms(), layout=layout)
             self._engine = TwinEngine(tc)
+        self._bind_forecast()
         if self.run_doc is not None or not self.run_id:
             self._ready = Ready(self.run_id, self.instance, self._resume_t(), self._platform.n_cabinets, self.origin)
+
+    def attach_forecast(self, service: Any) -> None:
+        """Forecast this twin's runs with ``service`` (:class:`ris_twin.twin.forecast_service.ForecastService`)."""
+        self.forecast, self._forecast_bound = service, None
+        self._bind_forecast()
+
+    def _bind_forecast(self) -> None:
+        """(Re)bind the forecast to the run's platform and drive, once the run is known."""
+        fc = self.forecast
+        if fc is None or (self.run_doc is None and not fc.drive_spec.spec):
+            return
+        key = (self.run_id, id(self._engine), self._platform, self._rate, self._direction)
+        if key != self._forecast_bound:
+            self._forecast_bound = key
+            fc.bind(self._platform, self._rate, self._direction, self.run_doc)
 
     def _resume_t(self) -> float | None:
         ck = self._load_checkpoint(quiet=True)
@@ -455,6 +473,8 @@ class TwinCore:
         self._pending_end = None
         self.segment += 1
         self.engine.reset()
+        if self.forecast is not None:
+            self.forecast.reset()
         self._aligner = InputAligner()
         self.n_samples, self.last_t, self._first, self._plan = 0, math.nan, False, None
         self._event("restart", WARN, f"{why}: run segment {self.segment - 1} ended; segment {self.segment} starts "
@@ -463,6 +483,8 @@ class TwinCore:
 
     def _reset_run(self) -> None:
         self.engine.reset()
+        if self.forecast is not None:
+            self.forecast.reset()
         self._aligner = InputAligner()
         self.n_samples, self.last_t, self._first, self._plan = 0, math.nan, True, None
         self.ended, self.latest, self._health = False, None, None
@@ -505,6 +527,8 @@ class TwinCore:
                 self.bad_block(f"engine refused the block: {exc}")
                 continue
             self._take(res)
+            if self.forecast is not None:
+                self.forecast.feed(res, block)
             out.append(res)
         return out
 
