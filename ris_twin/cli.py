@@ -14,7 +14,7 @@ from typing import NoReturn
 from ris_twin import limits
 from ris_twin.errors import RisTwinError
 
-__all__ = ["main", "add_model_arguments", "params_from_args", "motion_from_args"]
+__all__ = ["main", "add_model_arguments", "motion_from_args", "params_from_args", "platform_options"]
 
 _START = time.perf_counter()
 
@@ -29,7 +29,7 @@ class _Parser(argparse.ArgumentParser):
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """The platform and motion options shared by simulate and live."""
     g = p.add_argument_group("platform (a preset, then overrides)")
-    g.add_argument("--preset", default="single", help="msg_config/presets/NAME.yaml or a path (default single)")
+    g.add_argument("--preset", default=None, help="msg_config/presets/NAME.yaml or a path (default single)")
     g.add_argument("--cabinets", type=limits.CABINETS, help="number of ganged cabinets N (1..16)")
     g.add_argument("--ecc-x", type=float, help="mass eccentricity e_x along X_t [m]")
     g.add_argument("--ecc-y", type=float, help="mass eccentricity e_y along Y_t [m]")
@@ -50,7 +50,7 @@ def params_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     """PlatformParams from --preset and the overrides."""
     from ris_twin.model import DampingParams, load_preset
 
-    params = load_preset(args.preset)
+    params = load_preset(args.preset or "single")
     changes = {}
     if args.cabinets is not None:
         changes["n_cabinets"] = args.cabinets
@@ -63,6 +63,13 @@ def params_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     if args.damping is not None:
         changes["damping"] = DampingParams(model=args.damping)
     return params.replace(**changes) if changes else params
+
+
+def platform_options(args: argparse.Namespace) -> list[str]:
+    """The platform options given on the command line (a replay twins the bag's platform unless one is)."""
+    names = {"preset": "--preset", "cabinets": "--cabinets", "ecc_x": "--ecc-x", "ecc_y": "--ecc-y", "mass": "--mass",
+             "damping": "--damping"}
+    return [opt for key, opt in names.items() if getattr(args, key, None) is not None]
 
 
 def motion_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]

@@ -9,6 +9,7 @@ twin:
     direction: "side-to-side"    # loading direction: front-to-back, side-to-side or degrees
     sample_rate_hz: 4096.0    # input sample rate (Hz) = 1 / integration step  [20, 100000]
     from_test_info: true    # take platform and direction from /ris/test_info when it arrives before the first sample
+    keep_platform: false    # with from_test_info: keep this node's platform (direction and rate from test_info): twin a replay with another model than it was recorded with
     output_rate_hz: 50.0    # rate of state/pose/balls/cabinet/residual/alarm topics (Hz)  [1, 1000]
     dead_input_s: 1.0    # no input for this long (s, wall time) raises the health alarm  [0.05, 3600]
     margin_fraction: 0.8    # displacement-margin warning at this fraction of the capacity  [0.01, 1]

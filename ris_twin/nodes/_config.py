@@ -68,6 +68,8 @@ TWIN_PARAMS: tuple[ParamSpec, ...] = (
     *_PLATFORM,
     ParamSpec("from_test_info", True, "take platform and direction from /ris/test_info when it arrives "
               "before the first sample", read_only=True),
+    ParamSpec("keep_platform", False, "with from_test_info: keep this node's platform (direction and rate from "
+              "test_info): twin a replay with another model than it was recorded with", read_only=True),
     ParamSpec("output_rate_hz", 50.0, "rate of state/pose/balls/cabinet/residual/alarm topics (Hz)", 1.0, 1000.0),
     ParamSpec("dead_input_s", 1.0, "no input for this long (s, wall time) raises the health alarm", 0.05, 3600.0),
     ParamSpec("margin_fraction", 0.8, "displacement-margin warning at this fraction of the capacity", 0.01, 1.0),
@@ -208,6 +210,7 @@ class TwinNodeConfig(_Common):
     """twin parameters (see TWIN_PARAMS for meaning and range)."""
 
     from_test_info: bool
+    keep_platform: bool
     output_rate_hz: float
     dead_input_s: float
     margin_fraction: float
@@ -255,7 +258,8 @@ class TwinNodeConfig(_Common):
         ck = None if self.checkpoint_dir.strip().lower() == "none" else self.checkpoint_dir
         return SessionConfig(platform=self.platform, direction_deg=self.direction_deg,
                              sample_rate_hz=self.sample_rate_hz, alarms=self.alarm_config(),
-                             from_test_info=self.from_test_info, dead_input_s=self.dead_input_s,
+                             from_test_info=self.from_test_info, keep_platform=self.keep_platform,
+                             dead_input_s=self.dead_input_s,
                              start_timeout_s=self.start_timeout_s, run_id=self.run_id, checkpoints=ck,
                              info_wait_s=self.info_wait_s)
 

@@ -133,6 +133,13 @@ def _span(option: str, lo: float, hi: float) -> Any:
     return parse
 
 
+def _platform_override(args: argparse.Namespace) -> list[str]:
+    """A replay's platform options given explicitly (they override the bag's recorded platform)."""
+    from ris_twin.cli import platform_options
+
+    return platform_options(args) if getattr(args, "replay", None) else []
+
+
 def _forecast_params(args: argparse.Namespace) -> dict[str, Any]:
     """The twin's forecast parameters from ``--forecast`` and its options (none without it)."""
     if not getattr(args, "forecast", False):
@@ -252,12 +259,13 @@ def _recorded_platform(bag: Path, runner: RunnerNode) -> PlatformParams | None:
     return None
 
 
-def _forecast_summary(runner: RunnerNode, r: Any, echo: Any) -> None:
+def _forecast_summary(runner: RunnerNode, r: Any, echo: Any, *, on: bool) -> None:
     """The first impact_forecast warning and its lead on the twin's first impact (none: nothing said)."""
     warns = [(s, m) for k, lv, s, m in runner.raised if k == "impact_forecast" and lv > 0]
     if not warns:
-        if "impact_forecast" in runner.levels:
-            echo("impact forecast: no warning")
+        if on:
+            echo("impact forecast: no warning" + (f" (and the twin predicted an impact at t = {r.impact_time_s:.3f} s: "
+                                                  "a missed impact)" if r is not None and r.impact else ""))
         return
     t_w = float(warns[0][0] or "nan")
     if r is not None and r.impact:
@@ -268,10 +276,11 @@ def _forecast_summary(runner: RunnerNode, r: Any, echo: Any) -> None:
              f"or the test stopped first); {len(warns)} warning(s)")
 
 
-def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -> None:
+def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any, *, given: bool = False,
+             forecast: bool = False) -> None:
     from ris_twin.io import open_bag
 
-    params = _recorded_platform(bag, runner) or params
+    params = params if given else (_recorded_platform(bag, runner) or params)
     cols, rows = runner.table()
     r = None
     if rows.shape[0]:
@@ -284,7 +293,7 @@ def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any) -
             else "no"
         echo(f"summary: {rows.shape[0]} samples, t = {rows[0, 0]:.4f} .. {rows[-1, 0]:.4f} s; a_max = "
              f"{a_max_g:.4f} g, d_max = {r.d_max_m:.4f} m, theta_max = {r.theta_max_rad:.5f} rad, impact: {hit}")
-    _forecast_summary(runner, r, echo)
+    _forecast_summary(runner, r, echo, on=forecast)
     raised = sorted({(k, lv) for k, lv, _s, _m in runner.raised})
     echo("alarms raised: " + (", ".join(f"{k} (level {lv})" for k, lv in raised) or "none"))
     try:
@@ -320,6 +329,11 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         run_id = new_id()  # the run's identity: test_info announces it, every block carries it
         nodes["table_source"].update(run_id=run_id, wait_for_twin=True)
         nodes["twin"].update(run_id=run_id, **_forecast_params(args))
+        given = _platform_override(args)
+        if given:
+            nodes["twin"]["keep_platform"] = True
+            _echo(f"live: the replay is twinned with the platform given by {', '.join(given)} (N = "
+                  f"{params.n_cabinets}, e = ({params.ecc_x}, {params.ecc_y}) m), not the one the bag was recorded with")
         nodes["ris_recorder"].update(run_id=run_id)
         nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
         nodes["twin"]["wait_for_subscribers"] = 3  # the runner, the recorder, the viewer (at most 5 s; docs/twin.md)
@@ -332,7 +346,7 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         code, runner = runner_fn(nodes, tmp, status, run_id, (params, float(args.sample_rate), total))
         status.done()
         if runner is not None:
-            _summary(runner, params, bag, _echo)
+            _summary(runner, params, bag, _echo, given=bool(given), forecast=bool(getattr(args, "forecast", False)))
             runner.destroy_node()
         return code
 

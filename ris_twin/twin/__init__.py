@@ -9,6 +9,8 @@ from ris_twin.twin.config import AlarmConfig, TwinConfig
 from ris_twin.twin.drive import DriveFit, DriveSignal, DriveTracker
 from ris_twin.twin.engine import TwinEngine
 from ris_twin.twin.forecast import Forecast, Forecaster, LipContact
+from ris_twin.twin.lookahead import DriveSpec, ForecastConfig, ForecastMonitor, ForecastResult
+from ris_twin.twin.observer import StateObserver
 from ris_twin.twin.replay_check import replay_check, replay_outputs
 from ris_twin.twin.synthetic import SyntheticTest, default_layout, synthetic_test
 from ris_twin.twin.errors import TwinError
@@ -22,6 +24,11 @@ __all__ = [
     "DriveTracker",
     "Forecast",
     "Forecaster",
+    "ForecastConfig",
+    "ForecastMonitor",
+    "ForecastResult",
+    "DriveSpec",
+    "StateObserver",
     "LipContact",
     "InputBlock",
     "OutputBlock",

@@ -94,6 +94,8 @@ class SessionConfig:
             say (or ``from_test_info`` is off).
         alarms: alarm thresholds.
         from_test_info: take platform, direction and rate from the run's /ris/test_info.
+        keep_platform: with ``from_test_info``, keep this config's platform (direction and rate still from
+            test_info): a replay twinned with another model than the one it was recorded with (said in the log).
         dead_input_s: no input for this long after the first sample raises the health alarm (s, wall).
         start_timeout_s: no sample this long after the run was announced and the twin was ready
             raises "no input since start" (s, wall).
@@ -109,6 +111,7 @@ class SessionConfig:
     sample_rate_hz: float
     alarms: AlarmConfig = field(default_factory=AlarmConfig)
     from_test_info: bool = True
+    keep_platform: bool = False
     dead_input_s: float = 1.0
     start_timeout_s: float = 5.0
     run_id: str = ""
@@ -238,6 +241,13 @@ class TwinCore:
         if self.n_samples or (old is not None and old.get("instance") == doc.get("instance")):
             return []  # a status update of the run being twinned (running, paused, finished)
         info = parse_info(text) if self.cfg.from_test_info else None
+        if info is not None and self.cfg.keep_platform:
+            if info[0] != self.cfg.platform:
+                self.logs.append(f"twinning the given platform (N = {self.cfg.platform.n_cabinets}, e = "
+                                 f"({self.cfg.platform.ecc_x}, {self.cfg.platform.ecc_y}) m), not the one run "
+                                 f"{rid[:8] or '-'} was recorded with (N = {info[0].n_cabinets}, e = "
+                                 f"({info[0].ecc_x}, {info[0].ecc_y}) m)")
+            info = (self.cfg.platform, info[1], info[2])
         if self._engine is not None and self._engine.cfg.alarms != self._alarms():
             self._engine = None  # rate max: the overrun rule of the run
         if info is not None and info != (self._platform, self._direction, self._rate):
