@@ -71,7 +71,39 @@ def main() -> int:
             print(f"{preset:8} {costs:>28} {stride:6d} {med * 1e3:10.2f} {best * 1e3:8.2f} {ratios:>24} "
                   f"{HORIZON / med:12.0f}")
     print("target: N = 1, stride 1, < 10 ms per 3-s horizon")
+    monitor_cost(motion)
     return 0
+
+
+def monitor_cost(motion) -> None:  # type: ignore[no-untyped-def]
+    """What the twin node's forecast thread pays per job (ForecastMonitor.run: the drive fit, the nominal
+    forecast and the two band members at stride 2) and what the twin's thread pays per 64-sample block
+    (ForecastMonitor.push: the observer's step), with the string pots, 5 s into the record."""
+    from ris_twin.twin.lookahead import ForecastConfig, ForecastMonitor
+    from ris_twin.twin.observer import StateObserver
+
+    print(f"{'preset':8} {'job ms (median | p90)':>22} {'push ms/block (median)':>24} {'jobs/s one core':>16}")
+    for preset in ("single", "ganged8"):
+        p = load_preset(preset)
+        test = synthetic_test(p, motion.scaled(60.0), 90.0, rate_hz=RATE, duration=8.0)
+        eng = TwinEngine(test.twin_config())
+        drive = DriveSignal.from_motion(motion, RATE, 90.0, scale_percent=60.0)
+        mon = ForecastMonitor(p, 1.0 / RATE, drive, ForecastConfig(fit_every_s=0.0), observer=StateObserver(p, 1.0 / RATE))
+        pushes, jobs = [], []
+        for b in test.blocks(64):
+            out = eng.process(InputBlock(b.t, b.d, b.a, b.string_pots, b.platform_accel))
+            start = time.perf_counter()
+            job = mon.push(out, out.t, b.a)
+            pushes.append(time.perf_counter() - start)
+            if job is not None and out.t[-1] > 5.0:
+                start = time.perf_counter()
+                mon.run(mon.take_job())  # fit every job here: the worst case (the node refits every 0.5 s)
+                jobs.append(time.perf_counter() - start)
+            elif job is not None:
+                mon.take_job()
+        med = statistics.median(jobs)
+        p90 = sorted(jobs)[int(0.9 * (len(jobs) - 1))]
+        print(f"{preset:8} {med * 1e3:10.2f} | {p90 * 1e3:8.2f} {statistics.median(pushes) * 1e3:24.3f} {1.0 / med:16.0f}")
 
 
 if __name__ == "__main__":
