@@ -1,7 +1,8 @@
 """viewer: the twin's outputs -> a live Rerun view (optional) and the scene as RViz/Foxglove markers.
 
-Subscribes to /ris/test_info, /ris/twin/block (and, with a Rerun view, the table motion, the platform
-accelerometers, /ris/measured/pose and /ris/twin/alarms) of its run; publishes
+Subscribes to /ris/test_info, /ris/twin/block, the impact forecast /ris/twin/forecast when the contract
+has it (and, with a Rerun view, the table motion, the platform accelerometers, /ris/measured/pose and
+/ris/twin/alarms) of its run; publishes
 ``visualization_msgs/MarkerArray`` on /ris/twin/markers (table frame) at ``display_rate_hz``. The
 logic is :mod:`ris_twin.viz.live_stream` and :mod:`ris_twin.viz.markers`; this node only moves messages.
 """
@@ -23,13 +24,20 @@ from std_msgs.msg import ColorRGBA, Float64MultiArray, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ris_twin.errors import RisTwinError, one_line
-from ris_twin.io import BlockError, block_run, decode_block, load_contract
+from ris_twin.io import (
+    BlockError,
+    ContractError,
+    block_run,
+    decode_block,
+    load_contract,
+)
 from ris_twin.model import bearing_positions
 from ris_twin.nodes._params import ParamSpec, declare
 from ris_twin.nodes._qos import qos_profile, seconds_from_stamp, stamp_from_seconds
 from ris_twin.nodes._watchdog import install_parent_watchdog
+from ris_twin.viz.errors import VizError
 from ris_twin.viz.live_stream import LiveStream, LiveViewConfig, open_stream, parse_view
-from ris_twin.viz.markers import scene_markers
+from ris_twin.viz.markers import forecast_markers, forecast_view, scene_markers
 
 __all__ = ["VIEWER_PARAMS", "ViewerNode", "main"]
 
@@ -85,9 +93,19 @@ class ViewerNode(Node):
             spec = c.topic(key)
             self.create_subscription(Float64MultiArray, spec.name, partial(self._on_block, key),
                                      qos_profile(spec, depth=1000))
+        self.forecast: tuple[tuple[str, ...], Any] | None = None  # the newest forecast not yet in the markers
+        try:
+            fc = c.topic("forecast")
+        except ContractError:  # a contract without the forecast: the view as before
+            fc = None
+        if fc is not None and (self.stream is not None or self.pub is not None):
+            self.create_subscription(Float64MultiArray, fc.name, self._on_forecast, qos_profile(fc))
+        self.margin_m = 0.0  # the forecast's warning margin (impact_forecast status): its contact rule
         if self.stream is not None:
-            mp, al = c.topic("measured_pose"), c.topic("alarms")
+            mp = c.topic("measured_pose")
             self.create_subscription(PoseStamped, mp.name, self._on_pose, qos_profile(mp))
+        if self.stream is not None or (fc is not None and self.pub is not None):
+            al = c.topic("alarms")
             self.create_subscription(DiagnosticArray, al.name, self._on_alarms, qos_profile(al))
         self.create_timer(1.0 / cfg.display_rate_hz, self._tick)
         self.watch = install_parent_watchdog(self)
@@ -118,6 +136,18 @@ class ViewerNode(Node):
         if self.stream is not None and not self.finished:
             self.stream.add_block(key, cols, data, time.monotonic())
 
+    def _on_forecast(self, msg: Float64MultiArray) -> None:
+        if self.run_id and block_run(msg) != self.run_id:
+            return
+        try:
+            cols, data = decode_block(msg)
+        except BlockError as exc:
+            self.get_logger().warning(f"forecast not shown: {exc}", throttle_duration_sec=5.0)
+            return
+        self.forecast = (cols, data)
+        if self.stream is not None and not self.finished:
+            self.stream.add_forecast(cols, data)
+
     def _on_pose(self, msg: PoseStamped) -> None:
         if self.stream is not None:
             o = msg.pose.orientation
@@ -127,7 +157,16 @@ class ViewerNode(Node):
     def _on_alarms(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
             kv = {v.key: v.value for v in st.values}
-            if self.stream is None or (self.run_id and kv.get("run_id") != self.run_id):
+            if self.run_id and kv.get("run_id") != self.run_id:
+                continue
+            if st.name == "ris_twin/impact_forecast" and "margin_m" in kv:
+                try:
+                    self.margin_m = float(kv["margin_m"])
+                except ValueError:
+                    pass
+                if self.stream is not None:
+                    self.stream.margin_m = self.margin_m
+            if self.stream is None:
                 continue
             level = st.level[0] if isinstance(st.level, bytes) else int(st.level)
             try:
@@ -147,21 +186,41 @@ class ViewerNode(Node):
             i_r, n = cols.index("r_1x"), self.params.n_bearings
             balls = bearing_positions(self.params) + row[i_r:i_r + 2 * n].reshape(n, 2)
             self._publish_markers((float(row[0]), row[1:4], balls))
+        elif self.forecast is not None:
+            self._publish_markers(None, scene=False)
 
-    def _publish_markers(self, state: tuple[float, Any, Any] | None, *, force: bool = False) -> None:
-        if self.pub is None or self.params is None or (state is not None and state[0] == self._sent_t and not force):
+    def _forecast_specs(self) -> tuple[float, list[Any]]:
+        """The newest forecast's markers (stamp t0; of the scene for an empty one), once; none without one."""
+        if self.forecast is None or self.params is None:
+            return math.nan, []
+        (cols, data), self.forecast = self.forecast, None
+        try:
+            fv = forecast_view(self.params, cols, data, margin_m=self.margin_m)
+        except VizError as exc:
+            self.get_logger().warning(f"forecast not shown: {exc}", throttle_duration_sec=5.0)
+            return math.nan, []
+        return (math.nan if fv is None else fv.t0), forecast_markers(self.params, fv)
+
+    def _publish_markers(self, state: tuple[float, Any, Any] | None, *, force: bool = False, scene: bool = True) -> None:
+        if self.pub is None or self.params is None:
             return
         t, pose, balls = state if state is not None else (0.0, None, None)
-        self._sent_t = t
+        specs = scene_markers(self.params, pose, balls) if scene and (state is None or t != self._sent_t or force) else []
+        t_fc, fc = self._forecast_specs()
+        if not specs and not fc:
+            return
+        self._sent_t = t if specs else self._sent_t
         arr = MarkerArray()
-        for s in scene_markers(self.params, pose, balls):
-            m = Marker(ns=s.ns, id=s.id, type=s.type, action=Marker.ADD)
-            m.header.frame_id, m.header.stamp = self.c.frames["table"], stamp_from_seconds(t)
+        stamps = [t] * len(specs) + [t_fc if math.isfinite(t_fc) else t] * len(fc)
+        for s, ts in zip([*specs, *fc], stamps, strict=True):
+            m = Marker(ns=s.ns, id=s.id, type=s.type, action=s.action, text=s.text)
+            m.header.frame_id, m.header.stamp = self.c.frames["table"], stamp_from_seconds(ts)
             m.pose.position.x, m.pose.position.y, m.pose.position.z = s.position
             m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = s.orientation
             m.scale.x, m.scale.y, m.scale.z = s.scale
             m.color = ColorRGBA(r=s.color[0], g=s.color[1], b=s.color[2], a=s.color[3])
             m.points = [Point(x=x, y=y, z=z) for x, y, z in s.points]
+            m.colors = [ColorRGBA(r=c[0], g=c[1], b=c[2], a=c[3]) for c in s.colors]
             arr.markers.append(m)
         self.pub.publish(arr)
 

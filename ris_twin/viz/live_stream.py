@@ -10,6 +10,9 @@ table/sensor rows up to the twin's last stamp; the table alone when the twin has
 the 3D scene gets at most ``display_rate_hz`` frames per second of wall time (a token bucket of
 ``burst_frames``): when the test runs faster than real time or the viewer falls behind, the older
 frames of a window are dropped (counted in :attr:`LiveReport.frames_dropped`), never a sample.
+Impact forecasts (:meth:`LiveStream.add_forecast`) are logged at the display rate too: a tick logs the
+newest one (:class:`ris_twin.viz.scene_log.ForecastSink`), the ones it replaced are counted in
+:attr:`LiveReport.forecasts_dropped`.
 
 :func:`open_stream` makes the recording stream for ``spawn`` / ``web`` / a viewer URL and/or a file.
 """
@@ -28,6 +31,7 @@ from ris_twin.twin.recorded import Block, RunData
 from ris_twin.twin.test_info import info_doc, parse_info
 from ris_twin.viz._series import log_limits
 from ris_twin.viz.errors import VizError
+from ris_twin.viz.markers import forecast_view
 from ris_twin.viz.scene_log import TEXT_LEVEL, RunLogger, SceneOptions, send_alarm_rows
 
 if TYPE_CHECKING:
@@ -45,6 +49,8 @@ LOOP_REDRAW_S = 5.0
 """The live loop path (static, the whole run) is redrawn this often (s of wall time)."""
 LIMIT_STEP_S = 1.0
 """The limit lines (r_max, 0.25/0.30/0.33 g) are extended every this much sample time (s)."""
+LEVEL_ONLY = frozenset({"impact_forecast"})
+"""Alarm kinds whose rows are level changes only (their message changes at every forecast: the lead time)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,7 +96,9 @@ class LiveReport:
         (``display_rate_hz`` per second of sample time). frames_sent: 3D frames logged. samples: twin
         rows logged. table_rows: table rows logged. alarms: alarm-log rows. rows: entity -> rows (after
         :meth:`LiveStream.finish`). t_twin: first and last twin stamp logged (s). twin_unshown: twin rows
-        that came after their stamps had been shown table-alone (not shown).
+        that came after their stamps had been shown table-alone (not shown). forecasts: impact forecasts
+        logged (an empty one, "no forecast", included). forecasts_dropped: forecasts replaced by a newer
+        one before a tick logged them. forecasts_bad: forecast blocks not shown (wrong columns).
     """
 
     ticks: int = 0
@@ -103,6 +111,9 @@ class LiveReport:
     rows: dict[str, int] = field(default_factory=dict)
     t_twin: tuple[float, float] = (math.inf, -math.inf)
     twin_unshown: int = 0
+    forecasts: int = 0
+    forecasts_dropped: int = 0
+    forecasts_bad: int = 0
 
     @property
     def frames_dropped(self) -> int:
@@ -138,6 +149,9 @@ class LiveStream:
         self._t_range = (math.inf, -math.inf)
         self._limit_t = -math.inf
         self._loop_wall = -math.inf
+        self._forecast: tuple[tuple[str, ...], NDArray[np.float64]] | None = None  # the newest, not yet logged
+        self._forecast_t = -math.inf  # the newest stamp a forecast can be placed at (an empty one has none)
+        self.margin_m = 0.0  # the twin's forecast warning margin (the impact_forecast status' margin_m)
         self.ended = False
 
     # -- input ---------------------------------------------------------------------------------
@@ -174,6 +188,7 @@ class LiveStream:
                 return
             self.ended = False  # an end marker followed by rows (a restarted segment) did not end the run
             self._twin_wall = now
+            self._forecast_t = max(self._forecast_t, float(data[-1, 0]))
         if data.shape[0] == 0:
             return
         if key == "table_motion":
@@ -183,6 +198,13 @@ class LiveStream:
         self._cols[key] = cols
         self._pending.setdefault(key, []).append(np.asarray(data, dtype=np.float64))
 
+    def add_forecast(self, cols: tuple[str, ...], data: NDArray[np.float64]) -> None:
+        """An impact forecast block (/ris/twin/forecast; 0 rows = no forecast): the newest wins, the next
+        tick logs it; one it replaces unlogged is counted in ``forecasts_dropped``."""
+        if self._forecast is not None:
+            self.report.forecasts_dropped += 1
+        self._forecast = (cols, np.asarray(data, dtype=np.float64))
+
     def add_pose(self, t: float, u_x: float, u_y: float, theta: float) -> None:
         """One measured platform pose (/ris/measured/pose)."""
         self._poses.append((t, u_x, u_y, theta))
@@ -190,7 +212,7 @@ class LiveStream:
     def alarm(self, t: float, kind: str, level: int, message: str) -> None:
         """An alarm status; a change of level (or of a raised alarm's message) becomes an alarm-log row."""
         last = self._levels.get(kind, (0, ""))
-        if last[0] == level and (level == 0 or last[1] == message):
+        if last[0] == level and (level == 0 or last[1] == message or kind in LEVEL_ONLY):
             return
         self._levels[kind] = (level, message)
         name = ("OK", "WARN", "ERROR", "STALE")[level] if 0 <= level <= 3 else str(level)  # noqa: PLR2004
@@ -256,10 +278,27 @@ class LiveStream:
             self._t_range = (min(self._t_range[0], float(tm.data[0, 0])), max(self._t_range[1], float(tm.data[-1, 0])))
             self._extend_limits()
         self._log_alarms(self.logger.take_extra())
+        self._log_forecast()
         if now - self._loop_wall >= LOOP_REDRAW_S and self.logger.loop.bounds() is not None:
             self._loop_wall = now
             self.logger.loop.draw()
         return self.logger.last
+
+    def _log_forecast(self) -> None:
+        if self._forecast is None or self.logger is None:
+            return
+        (cols, data), self._forecast = self._forecast, None
+        try:
+            fv = forecast_view(self.logger.p, cols, data, margin_m=self.margin_m)
+        except VizError:
+            self.report.forecasts_bad += 1
+            return
+        if fv is None and self.logger.forecast.forecasts == 0:
+            return  # nothing shown yet: nothing to clear
+        t = fv.t0 if fv is not None else self._forecast_t
+        self._forecast_t = max(self._forecast_t, t)
+        self.logger.forecast.add([(t, fv)])
+        self.report.forecasts += 1
 
     def _extend_limits(self) -> None:
         t1 = self._t_range[1]
@@ -288,6 +327,7 @@ class LiveStream:
         if self.report.alarms == 0 and not self._alarm_rows and not self.logger.extra:
             rr.log("alarms", rr.TextLog("no alarms recorded", level="INFO"), static=True, recording=self.rec)
         self._log_alarms(self.logger.take_extra())
+        self._log_forecast()
         t_range = self._t_range if self._t_range[0] <= self._t_range[1] else (0.0, 0.0)
         self.report.rows = self.logger.close(t_range)
         self.logger.blueprint(final=True, t_range=t_range)
