@@ -232,6 +232,8 @@ class ViewerNode(Node):
         r = self.stream.finish(time.monotonic())
         self.get_logger().info(f"live view: {r.samples} twin samples (t = {r.t_twin[0]:.4f} .. {r.t_twin[1]:.4f} s), {r.frames_sent} of {r.frames_due} 3D frames "
                                f"shown ({r.frames_dropped} dropped), {r.ticks} ticks, {r.alarms} alarm rows"
+                               + (f", {r.forecasts} forecasts ({r.forecasts_dropped} newer-replaced, "
+                                  f"{r.forecasts_bad} bad)" if r.forecasts or r.forecasts_bad else "")
                                + (f"; {r.twin_unshown} twin rows came after their stamps were shown without the "
                                   "twin (not shown)" if r.twin_unshown else ""))
 

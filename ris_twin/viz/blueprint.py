@@ -18,7 +18,8 @@ def _time_panel(focus: tuple[float, float] | None, follow: bool = False) -> rrb.
 
 def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = True,
                       loop_bounds: tuple[float, float, float, float] | None = None,
-                      focus: tuple[float, float] | None = None, follow: bool = False) -> rrb.Blueprint:
+                      focus: tuple[float, float] | None = None, follow: bool = False,
+                      forecast: bool = False) -> rrb.Blueprint:
     """3D scene large on the left, time series stacked on the right, alarms and the loop below.
 
     Args:
@@ -34,6 +35,7 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
             still opens playing from the start; the static ball paths and peak pose of the 3D view
             show the response at any cursor. None: no selection.
         follow: a live view: the time cursor follows the newest data (``play_state`` following).
+        forecast: the run has impact forecasts (adds the time-to-impact / peak lip offset view).
 
     Returns:
         The blueprint (pass to ``RecordingStream.save(default_blueprint=...)``/``send_blueprint``).
@@ -52,6 +54,9 @@ def default_blueprint(n_cabinets: int, *, measured: bool = True, twin: bool = Tr
             rrb.TimeSeriesView(origin="plots/cabinet_accel", name="Cabinet |a_j| [g] vs 0.25/0.30/0.33 g (zoom out for impacts)",
                                axis_y=rrb.ScalarAxis(range=(0.0, 0.6))),
         ]
+    if forecast:
+        plots.append(rrb.TimeSeriesView(origin="forecast",
+                                        name="Forecast: time to impact [s], peak lip offset vs r_max [m]"))
     plots += [
         rrb.TimeSeriesView(origin="plots/platform_accel", name=f"Platform a_long [g]{vs}",
                            axis_y=rrb.ScalarAxis(range=(-0.6, 0.6))),

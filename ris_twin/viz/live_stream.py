@@ -297,8 +297,11 @@ class LiveStream:
             return  # nothing shown yet: nothing to clear
         t = fv.t0 if fv is not None else self._forecast_t
         self._forecast_t = max(self._forecast_t, t)
+        first = self.logger.forecast.forecasts == 0
         self.logger.forecast.add([(t, fv)])
         self.report.forecasts += 1
+        if first:  # the layout gains the forecast's plot
+            self.logger.blueprint(final=False)
 
     def _extend_limits(self) -> None:
         t1 = self._t_range[1]

@@ -487,5 +487,6 @@ class RunLogger:
         bounds = self.loop.bounds() if final else None
         focus = focus_of((self.peak.u, self.peak.t), self.impacts, t_range) if final and t_range else None
         rr.send_blueprint(default_blueprint(self.p.n_cabinets, measured=self.has_meas, twin=self.has_twin,
-                                            loop_bounds=bounds, focus=focus, follow=not final),
+                                            loop_bounds=bounds, focus=focus, follow=not final,
+                                            forecast=self.forecast.forecasts > 0 or bool(self._forecast_bag)),
                           make_active=True, make_default=True, recording=self.rec)

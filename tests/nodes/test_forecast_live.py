@@ -38,7 +38,7 @@ def above(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, Path]:
     """160 % of the VERTEQ-II-like record side to side on the single platform, lab noise, 2-s horizon."""
     out = tmp_path_factory.mktemp("forecast_above")
     return _live(["--motion", "verteq2", "--scale", "160", "--rate", "max", "--sample-rate", "1024", "--duration", "8",
-                  "--noise", "lab", "--forecast", "--horizon", "2"], DOMAINS[0], out)
+                  "--noise", "lab", "--forecast", "--horizon", "2", "--view-save", str(out / "view.rrd")], DOMAINS[0], out)
 
 
 def _alarms(bag: Path, kind: str) -> list[tuple[float, int, dict[str, str]]]:
@@ -83,6 +83,23 @@ def test_the_forecast_trajectory_is_recorded(above: tuple[str, Path]) -> None:
     t0s = [decode_block(x)[1][0, 0] for x in msgs]
     assert np.all(np.diff(t0s) > 0)  # newer forecasts only
     assert first.shape[0] >= 2 and np.all(np.diff(first[:, 0]) > 0)
+
+
+def test_the_live_view_shows_the_forecasts(above: tuple[str, Path]) -> None:
+    from ris_twin.viz.rerun_scene import rerun_binary
+
+    text, bag = above
+    rrd = bag.parent / "view.rrd"
+    res = subprocess.run([rerun_binary(), "rrd", "verify", str(rrd)], capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    m = re.search(r"live view: .*, (\d+) forecasts \((\d+) newer-replaced, (\d+) bad\)", text)
+    assert m is not None, text
+    shown, _replaced, bad = (int(m.group(i)) for i in (1, 2, 3))
+    print(f"live view: {shown} forecasts shown")
+    assert shown >= 10 and bad == 0
+    with open_bag(bag) as r:
+        ns = {mk.ns for _t, _n, msg in r.read(["/ris/twin/markers"]) for mk in msg.markers}
+    assert "forecast" in ns, ns
 
 
 def test_no_warning_well_below_the_break_point(tmp_path: Path) -> None:
