@@ -79,6 +79,20 @@ topics:
     columns: dynamic   # t, u_x, u_y, theta, r_1x, r_1y, ..., r_nx, r_ny, lip_offset
     frame: table
     description: The impact forecast's trajectory (twin with --forecast), 50 Hz over the horizon from the stamp of row 0, ending at the first sample within the margin of a lip; its figures (time to impact, bearing, bowl, band) are the impact_forecast status on /ris/twin/alarms. An empty block = no forecast.
+  estimate:
+    name: /ris/twin/estimate
+    type: sensor_msgs/msg/JointState
+    qos: state
+    rate_hz: 50
+    frame: table
+    description: The estimated state (twin with --forecast, from the estimated state) - the model corrected by the string pots (docs/observer.md), beside the open-loop /ris/twin/state; same names and layout.
+  estimate_residual:
+    name: /ris/twin/estimate_residual
+    type: sensor_msgs/msg/JointState
+    qos: state
+    rate_hz: 50
+    frame: table
+    description: Measured minus estimated platform pose (u_x, u_y, theta; m, rad) at the latest sample, and the observer's rms innovation over the last second (u_x_rms, u_y_rms, theta_rms).
   twin_state:
     name: /ris/twin/state
     type: sensor_msgs/msg/JointState

@@ -337,6 +337,8 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         nodes["ris_recorder"].update(run_id=run_id)
         nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
         nodes["twin"]["wait_for_subscribers"] = 3  # the runner, the recorder, the viewer (at most 5 s; docs/twin.md)
+        if nodes["viewer"]["view"] or nodes["viewer"]["save"]:  # the viewer streams the table too: wait for it as well
+            nodes["table_source"]["wait_for_subscribers"] = 3
         udp = getattr(args, "source", "table") == "udp"
         if udp:
             _udp_nodes(args, nodes, run_id)
@@ -502,6 +504,21 @@ def _stop_view(proc: Any) -> None:
             proc.kill()
 
 
+VIEW_END_WAIT_S = 20.0
+"""At the end of a run with a Rerun view or file, the viewer is given this long (wall) to show the twin's
+last rows and write its closing line: a viewer starved of CPU (nice +10 on a loaded machine) was seen
+to be seconds behind the twin."""
+
+
+def _wait_for_view(viewer: Child | None, params: dict[str, Any], stop: Any, exe: Any) -> None:
+    if viewer is None or not (params.get("view") or params.get("save")):
+        return
+    deadline = time.monotonic() + VIEW_END_WAIT_S
+    while not stop.flag.is_set() and time.monotonic() < deadline and viewer.poll() is None \
+            and "live view: " not in viewer.tail(40):
+        exe.spin_once(timeout_sec=0.1)
+
+
 def _viewer_figures(viewer: Child, echo: Any) -> None:
     """Echo the viewer's last ``live view:`` line (what it showed and dropped), if it wrote one."""
     lines = [ln for ln in viewer.tail(40).splitlines() if "live view: " in ln and "frames" in ln]
@@ -532,9 +549,10 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
         for key in ("viewer", "ris_recorder", "twin"):  # the viewer first: it imports the most
             kids[key] = Child(mod[key], files[key], tmp / f"{key}.log", env)
         tm, tb = runner.contract.topic("table_motion").name, runner.contract.topic("twin_block").name
+        streams = int(bool(nodes["viewer"].get("view") or nodes["viewer"].get("save")) and kids["viewer"].poll() is None)
         deadline = time.monotonic() + 30.0
         while not stop.flag.is_set() and time.monotonic() < deadline and not (
-                runner.count_subscribers(tm) >= 2 and  # noqa: PLR2004
+                runner.count_subscribers(tm) >= 2 + streams and  # noqa: PLR2004
                 runner.count_subscribers(tb) >= 2 + (kids["viewer"].poll() is None)):  # noqa: PLR2004
             exe.spin_once(timeout_sec=0.05)
         kids[src] = Child(src, files[src], tmp / f"{src}.log", env)
@@ -564,6 +582,7 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
         t_end = time.monotonic() + 0.5
         while time.monotonic() < t_end:
             exe.spin_once(timeout_sec=0.05)
+        _wait_for_view(kids.get("viewer"), nodes.get("viewer", {}), stop, exe)
         if stop.flag.is_set():
             echo("live: interrupted, stopping the nodes")
             code, status, reason = 130, "interrupted", "ris-twin live stopped by a signal (Ctrl-C or SIGTERM)"

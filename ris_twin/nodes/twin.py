@@ -1,6 +1,7 @@
 """The twin node: its run's input blocks in, every integrated sample, the latest state and alarms out."""
 from __future__ import annotations
 
+import math
 import sys
 import threading
 
@@ -29,7 +30,8 @@ from ris_twin.twin.session import END_OF_RUN, TwinCore
 INPUTS = ("table_motion", *SENSORS)
 OUTPUTS = {"twin_block": Float64MultiArray, "twin_state": JointState, "platform_pose": PoseStamped,
            "balls": PoseArray, "cabinet_accel": JointState, "measured_pose": PoseStamped,
-           "residual": JointState, "alarms": DiagnosticArray, "twin_ready": String, "forecast": Float64MultiArray}
+           "residual": JointState, "alarms": DiagnosticArray, "twin_ready": String, "forecast": Float64MultiArray,
+           "estimate": JointState, "estimate_residual": JointState}
 
 
 class TwinNode(Node):
@@ -60,6 +62,7 @@ class TwinNode(Node):
         self.forecast_status: dict = {}
         self._pub_lock = threading.Lock()  # the forecast thread publishes alarms too
         self.forecast = None
+        self._est_sent: object = None
         if self.cfg.forecast:
             from ris_twin.twin.forecast_service import ForecastService
 
@@ -91,6 +94,24 @@ class TwinNode(Node):
                     self.get_logger().info(text)
             if events:
                 self.pubs["alarms"].publish(m.alarm_array(mon.status.stamp, self._statuses(), run))
+
+    def _publish_estimate(self, frame: str) -> None:
+        """/ris/twin/estimate and /ris/twin/estimate_residual: the observer's latest state (with --forecast)."""
+        mon = self.forecast.monitor if self.forecast is not None else None
+        est = mon.estimate if mon is not None else None
+        if est is None or est is self._est_sent:
+            return
+        self._est_sent = est
+        t, y, meas = est
+        names = self.core.latest.block_columns()[1:1 + y.shape[0]] if self.core.latest is not None else None
+        if names is None:
+            return
+        self.pubs["estimate"].publish(m.state(t, frame, names, y))
+        obs = mon.observer
+        rms = getattr(obs, "innovation_rms", None)
+        rms = list(np.asarray(rms, dtype=float).reshape(-1)[:3]) if rms is not None else [math.nan] * 3
+        self.pubs["estimate_residual"].publish(m.joint_state(
+            t, frame, ["u_x", "u_y", "theta", "u_x_rms", "u_y_rms", "theta_rms"], [*(meas - y[:3]), *rms]))
 
     def _statuses(self) -> dict:
         return {**self.core.status, **self.forecast_status}
@@ -217,6 +238,7 @@ class TwinNode(Node):
             self.pubs["measured_pose"].publish(m.pose_stamped(t, frame, out.measured[-1]))
         if out.residual is not None:
             self.pubs["residual"].publish(m.joint_state(t, frame, m.RESIDUAL_NAMES, out.residual[-1]))
+        self._publish_estimate(frame)
         with self._pub_lock:
             self.pubs["alarms"].publish(m.alarm_array(t, self._statuses(), self.core.run_id))
 

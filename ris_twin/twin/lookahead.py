@@ -225,6 +225,7 @@ class ForecastMonitor:
         self.latch.reset()
         self.status = AlarmEvent(FORECAST_KIND, OK, math.nan, "OK", {})
         self.pending: ForecastJob | None = None
+        self.estimate: tuple[float, NDArray[np.float64], NDArray[np.float64]] | None = None  # (t, state, measured pose)
 
     # -- the twin's thread ---------------------------------------------------------------------
     def push(self, out: OutputBlock, t: NDArray[np.float64], ag: NDArray[np.float64]) -> ForecastJob | None:
@@ -250,6 +251,7 @@ class ForecastMonitor:
                 est = obs.step(out.t, ag, out.measured)  # type: ignore[attr-defined]
             if est.shape[0] and np.isfinite(est[-1]).all():
                 state, source = est[-1], "estimated"
+                self.estimate = (float(out.t[-1]), est[-1].copy(), out.measured[-1].copy())
         t_last = float(out.t[-1])
         if t_last + 1e-9 < self._next_t:
             return None

@@ -85,6 +85,25 @@ def test_the_forecast_trajectory_is_recorded(above: tuple[str, Path]) -> None:
     assert first.shape[0] >= 2 and np.all(np.diff(first[:, 0]) > 0)
 
 
+def test_the_estimated_state_is_published_beside_the_open_loop_one(above: tuple[str, Path]) -> None:
+    """/ris/twin/estimate follows the measured pose (lab noise, 0.2 mm pots) to ~1 mm; the open-loop state is
+    /ris/twin/state as before."""
+    _text, bag = above
+    with open_bag(bag) as r:
+        est = [msg for _t, _ns, msg in r.read(["/ris/twin/estimate"])]
+        res = [msg for _t, _ns, msg in r.read(["/ris/twin/estimate_residual"])]
+    assert len(est) >= 20 and len(res) >= 20, (len(est), len(res))
+    assert list(est[0].name[:3]) == ["u_x", "u_y", "theta"]
+    du = np.array([[m.position[0], m.position[1]] for m in res])
+    rms = np.array([m.position[3] for m in res])
+    # before the first impact (t < 2.16 s): the pose residual is the pot noise plus the observer's lag
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in res])
+    pre = t < 2.1
+    print(f"estimate residual before the impact: max |du| {1e3 * np.abs(du[pre]).max():.2f} mm, "
+          f"rms innovation {1e3 * np.nanmax(rms[pre]):.2f} mm")
+    assert pre.sum() >= 5 and np.abs(du[pre]).max() < 0.002
+
+
 def test_the_live_view_shows_the_forecasts(above: tuple[str, Path]) -> None:
     from ris_twin.viz.rerun_scene import rerun_binary
 
