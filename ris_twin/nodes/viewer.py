@@ -234,6 +234,8 @@ class ViewerNode(Node):
                                f"shown ({r.frames_dropped} dropped), {r.ticks} ticks, {r.alarms} alarm rows"
                                + (f", {r.forecasts} forecasts ({r.forecasts_dropped} newer-replaced, "
                                   f"{r.forecasts_bad} bad)" if r.forecasts or r.forecasts_bad else "")
+                               + (f"; {r.twin_late} twin rows came after their stamps were shown without the "
+                                  "twin (shown late: series only)" if r.twin_late else "")
                                + (f"; {r.twin_unshown} twin rows came after their stamps were shown without the "
                                   "twin (not shown)" if r.twin_unshown else ""))
 

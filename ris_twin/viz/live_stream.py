@@ -49,6 +49,9 @@ LOOP_REDRAW_S = 5.0
 """The live loop path (static, the whole run) is redrawn this often (s of wall time)."""
 LIMIT_STEP_S = 1.0
 """The limit lines (r_max, 0.25/0.30/0.33 g) are extended every this much sample time (s)."""
+SHOWN_KEEP_S = 60.0
+"""Table rows shown are kept this long (s of stamps) for twin rows that come after them (:meth:`LiveStream._late`)."""
+
 LEVEL_ONLY = frozenset({"impact_forecast"})
 """Alarm kinds whose rows are level changes only (their message changes at every forecast: the lead time)."""
 
@@ -96,7 +99,9 @@ class LiveReport:
         (``display_rate_hz`` per second of sample time). frames_sent: 3D frames logged. samples: twin
         rows logged. table_rows: table rows logged. alarms: alarm-log rows. rows: entity -> rows (after
         :meth:`LiveStream.finish`). t_twin: first and last twin stamp logged (s). twin_unshown: twin rows
-        that came after their stamps had been shown table-alone (not shown). forecasts: impact forecasts
+        that came after their stamps had been shown table-alone and older than the table rows kept (not
+        shown). twin_late: such rows shown late (series and ball paths, no 3D frames). twin_no_table: twin rows
+        older than every table row received, shown without the table (its series has a gap). forecasts: impact forecasts
         logged (an empty one, "no forecast", included). forecasts_dropped: forecasts replaced by a newer
         one before a tick logged them. forecasts_bad: forecast blocks not shown (wrong columns).
     """
@@ -111,6 +116,8 @@ class LiveReport:
     rows: dict[str, int] = field(default_factory=dict)
     t_twin: tuple[float, float] = (math.inf, -math.inf)
     twin_unshown: int = 0
+    twin_late: int = 0
+    twin_no_table: int = 0
     forecasts: int = 0
     forecasts_dropped: int = 0
     forecasts_bad: int = 0
@@ -146,6 +153,7 @@ class LiveStream:
         self._twin_wall = self._table_wall = -math.inf
         self._edge = -math.inf
         self._table_last = -math.inf  # the newest table stamp received: twin rows wait for their table rows
+        self._shown: list[NDArray[np.float64]] = []  # table rows shown, kept SHOWN_KEEP_S for late twin rows
         self._t_range = (math.inf, -math.inf)
         self._limit_t = -math.inf
         self._loop_wall = -math.inf
@@ -262,7 +270,7 @@ class LiveStream:
             return None
         w = self._window(now)
         if w is not None and "table_motion" not in w.blocks and "twin_block" in w.blocks:
-            rep.twin_unshown += len(w.blocks["twin_block"])
+            self._late(w)
         if w is not None and "table_motion" in w.blocks:
             due, sent = self.logger.add(w, max_frames=int(self._tokens + 1e-9))
             self._tokens -= sent
@@ -275,6 +283,7 @@ class LiveStream:
                 rep.t_twin = (min(rep.t_twin[0], float(tw.data[0, 0])), max(rep.t_twin[1], float(tw.data[-1, 0])))
             tm = w.blocks["table_motion"]
             rep.table_rows += len(tm)
+            self._keep_shown(tm)
             self._t_range = (min(self._t_range[0], float(tm.data[0, 0])), max(self._t_range[1], float(tm.data[-1, 0])))
             self._extend_limits()
         self._log_alarms(self.logger.take_extra())
@@ -303,6 +312,61 @@ class LiveStream:
         if first:  # the layout gains the forecast's plot
             self.logger.blueprint(final=False)
 
+    def _keep_shown(self, tm: Block) -> None:
+        """Keep the table rows shown over the last ``SHOWN_KEEP_S`` of stamps, for twin rows that come late."""
+        self._shown.append(tm.data)
+        newest = float(tm.data[-1, 0])
+        while self._shown and float(self._shown[0][-1, 0]) < newest - SHOWN_KEEP_S:
+            self._shown.pop(0)
+
+    def _late(self, w: RunData) -> None:
+        """Twin rows whose stamps were shown table-alone (their reader matched the twin late, or the twin was
+        slower than ``twin_wait_s``): logged now with the table rows kept for them, in the series and ball
+        paths (no 3D frames: their moment has passed); rows older than the kept table rows are counted
+        in ``twin_unshown``."""
+        assert self.logger is not None and self._run is not None  # noqa: S101
+        tw = w.blocks["twin_block"]
+        rows = tw.data
+        table = np.concatenate(self._shown) if self._shown else np.empty((0, 0))
+        cols = self._cols.get("table_motion")
+        if cols is None:
+            self.report.twin_unshown += len(tw)
+            return
+        before = rows[:, 0] < (table[0, 0] if table.shape[0] else math.inf)
+        if before.any():  # no table row was ever received for them: the table subscription matched late
+            self._no_table(tw.columns, rows[before], cols)
+            rows = rows[~before]
+            if rows.shape[0] == 0:
+                return
+        span = (table[:, 0] >= rows[0, 0] - 1e-9) & (table[:, 0] <= rows[-1, 0] + 1e-9)
+        if span.sum() < 2:  # noqa: PLR2004
+            self.report.twin_unshown += rows.shape[0]
+            return
+        late = RunData(self._run.path, {}, self._run.info, self._run.params, self._run.direction_deg,
+                       self._run.rate_hz, self._run.motion,
+                       {"table_motion": Block(cols, table[span]), "twin_block": Block(tw.columns, rows)}, {})
+        self.logger.add(late, max_frames=0)
+        rep = self.report
+        rep.twin_late += rows.shape[0]
+        rep.samples += rows.shape[0]
+        rep.t_twin = (min(rep.t_twin[0], float(rows[0, 0])), max(rep.t_twin[1], float(rows[-1, 0])))
+
+    def _no_table(self, twin_cols: tuple[str, ...], rows: NDArray[np.float64], cols: tuple[str, ...]) -> None:
+        """Twin rows older than every table row received (the viewer's VOLATILE table subscription matched
+        the source late and lost its first rows; the twin's block topic keeps a history, the input topics
+        do not): logged with a table of NaN (a gap in the table's series, no 3D frames), counted in
+        ``twin_no_table``."""
+        assert self.logger is not None and self._run is not None  # noqa: S101
+        stand_in = np.full((rows.shape[0], len(cols)), np.nan)
+        stand_in[:, 0] = rows[:, 0]
+        w = RunData(self._run.path, {}, self._run.info, self._run.params, self._run.direction_deg, self._run.rate_hz,
+                    self._run.motion, {"table_motion": Block(cols, stand_in), "twin_block": Block(twin_cols, rows)}, {})
+        self.logger.add(w, max_frames=0)
+        rep = self.report
+        rep.twin_no_table += rows.shape[0]
+        rep.samples += rows.shape[0]
+        rep.t_twin = (min(rep.t_twin[0], float(rows[0, 0])), max(rep.t_twin[1], float(rows[-1, 0])))
+
     def _extend_limits(self) -> None:
         t1 = self._t_range[1]
         if t1 - self._limit_t >= LIMIT_STEP_S:
@@ -323,7 +387,7 @@ class LiveStream:
         self._twin_wall = self._table_wall = -math.inf
         self._table_last = math.inf  # the run is over: no table row is still coming
         self._tokens = float(self.cfg.burst_frames)  # the run is over: the last rows get a full bucket
-        for _ in range(3):  # the twin's last rows, then the table rows after them
+        for _ in range(100):  # the twin's last rows, then the table rows after them (a few windows)
             if not any(self._pending.values()):
                 break
             self.tick(now)

@@ -46,7 +46,9 @@ def test_live_stream_saved_and_verified(live_view: tuple[Path, Path, str]) -> No
     # the viewer: every twin sample. With a 3-s twin_wait_s it missed the first 0.5-1.7 s in about half of the
     # loaded rate-max runs: the twin held its input longer than that for its subscribers, the table was shown
     # alone and the twin rows of those stamps were then not shown (now 10 s, and such rows are counted)
-    assert "twin rows came after" not in stdout, stdout
+    # twin rows that come after the table rows of their stamps were shown alone (a viewer starved of CPU at nice
+    # +10 heard the twin 10+ s late on a loaded machine) are shown late, in the series: none is lost
+    assert "(not shown)" not in stdout, stdout
     # every twin row is shown, from the first: a reader matching the twin's writer late is sent the block
     # topic's history (TRANSIENT_LOCAL, docs/twin.md); with a VOLATILE topic a CI run showed 0.67 .. 4 s only
     assert t0 == 0.0 and t1 == 4.0 and samples == round(1024 * (t1 - t0)) + 1, (samples, t0, t1)

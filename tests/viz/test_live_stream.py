@@ -170,3 +170,37 @@ def test_status_line_figures() -> None:
     assert line.startswith("t 0.30 s | d 0.100 m (bearing 1), 40 mm to the lip | a 0.200 g | alarms 2 | 200 samples/s")
     assert "drops 100" in line and "3 %" in line
     assert st.line(1.5, alarms=2).startswith("t 0.30 s | alarms 2 | 0 samples/s")  # a new interval: nothing since
+
+
+def test_twin_rows_after_their_table_rows_were_shown_are_shown_late(eq_bag: Path, tmp_path: Path) -> None:
+    """The twin heard 12 s late (a reader that matched late, a loaded machine): the table is shown alone
+    after twin_wait_s, then the twin's rows, in order, for stamps already shown: all logged (series, ball
+    paths), counted as late, none lost; the file verifies."""
+    run = load_run(eq_bag)
+    rrd = tmp_path / "late.rrd"
+    rec, _proc, _say = open_stream(parse_view("", str(rrd)), "test", rerun_bin=rerun_binary())
+    s = LiveStream(rec, LiveViewConfig())
+    assert s.test_info(json.dumps(run.info))
+    tm, tw = run.table, run.twin
+    assert tw is not None
+    k = min(len(tm), round(6.0 * run.rate_hz))  # 6 s of table rows, then 12 s of wall time without the twin
+    now = 0.0
+    for i in range(0, k, BLOCK):
+        s.add_block("table_motion", tm.columns, tm.data[i:i + BLOCK], now)
+        now += BLOCK / run.rate_hz
+        s.tick(now)
+    for _ in range(12 * 30):
+        now += 1 / 30
+        s.tick(now)
+    assert s.report.table_rows == k and s.report.samples == 0  # shown alone after twin_wait_s
+    for i in range(0, k, BLOCK):  # the twin's rows now, from the first
+        s.add_block("twin_block", tw.columns, tw.data[i:i + BLOCK], now)
+        now += 1 / 30
+        s.tick(now)
+    s.add_block("twin_block", tw.columns, tw.data[:0], now)
+    rep = s.finish(now + 1)
+    rec.disconnect()
+    print(f"late: {rep.twin_late} twin rows shown late, {rep.twin_unshown} not shown, {rep.samples} of {k}")
+    assert rep.twin_late == rep.samples == k and rep.twin_unshown == 0
+    res = subprocess.run([rerun_binary(), "rrd", "verify", str(rrd)], capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
