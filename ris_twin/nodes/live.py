@@ -148,6 +148,16 @@ def _forecast_params(args: argparse.Namespace) -> dict[str, Any]:
         from ris_twin.motion import parse_direction
 
         parse_direction(args.drive_direction, "--drive-direction")
+    if getattr(args, "source", "table") == "udp" and not args.drive:
+        raise LiveError("--drive", "", "--forecast with --source udp needs the table's command: --drive file:PATH "
+                                       "(the DAQ's datagrams carry what the table did, not what it will do)")
+    if args.drive:  # a drive that does not load is refused here, in one line, not in the twin's log
+        from ris_twin.motion import load_motion
+
+        try:
+            load_motion(args.drive)
+        except (RisTwinError, OSError, ValueError) as exc:
+            raise LiveError("--drive", args.drive, f"does not load: {exc}") from None
     return {"forecast": True, "forecast_horizon_s": float(args.horizon), "forecast_margin_m": float(args.forecast_margin),
             "forecast_source": args.forecast_source, "drive": args.drive, "drive_scale_percent": float(args.drive_scale),
             "drive_direction": args.drive_direction, "drive_offset_s": float(args.drive_offset)}
