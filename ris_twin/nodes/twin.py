@@ -1,7 +1,6 @@
 """The twin node: its run's input blocks in, every integrated sample, the latest state and alarms out."""
 from __future__ import annotations
 
-import math
 import sys
 import threading
 
@@ -59,62 +58,20 @@ class TwinNode(Node):
         self._graph_checked = self._dirty = False
         self._ready_sent: object = None
         self._timer = self.create_timer(1.0 / self.cfg.output_rate_hz, self._tick)
-        self.forecast_status: dict = {}
-        self._pub_lock = threading.Lock()  # the forecast thread publishes alarms too
+        self._lock = threading.Lock()  # publishing: the forecast's thread publishes too
         self.forecast = None
-        self._est_sent: object = None
         if self.cfg.forecast:
-            from ris_twin.twin.forecast_service import ForecastService
+            from ris_twin.nodes._forecast_out import ForecastOutputs
 
-            self.forecast = ForecastService(self.cfg.forecast_config(), self.cfg.drive_spec(), self._on_forecast,
-                                            self.get_logger().info)
-            self.core.attach_forecast(self.forecast)
+            self.forecast = ForecastOutputs(self, lambda: self.core.status)
+            self._lock = self.forecast.lock
         install_parent_watchdog(self)
         self._announce()
         self.get_logger().info(f"twin ready: {self.cfg.preset}, {self.cfg.direction}, run "
                                f"{self.cfg.run_id[:8] or '(the announced one)'}, {self.cfg.output_rate_hz:g} Hz")
 
-    def _on_forecast(self, res: object, events: list, rows: np.ndarray) -> None:
-        """A forecast (on the forecast thread): its trajectory, and the alarm at once when it changed."""
-        from ris_twin.twin.lookahead import FORECAST_KIND, forecast_columns
-
-        mon = self.forecast.monitor if self.forecast is not None else None
-        if mon is None:
-            return
-        run = self.core.run_id
-        cols = forecast_columns(mon.params.n_bearings)
-        with self._pub_lock:
-            self.forecast_status = {FORECAST_KIND: mon.status}
-            self.pubs["forecast"].publish(fill_float64_multiarray(Float64MultiArray(), cols, rows, run=run))
-            for ev in events:
-                text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
-                if ev.level:
-                    self.get_logger().warning(text)
-                else:
-                    self.get_logger().info(text)
-            if events:
-                self.pubs["alarms"].publish(m.alarm_array(mon.status.stamp, self._statuses(), run))
-
-    def _publish_estimate(self, frame: str) -> None:
-        """/ris/twin/estimate and /ris/twin/estimate_residual: the observer's latest state (with --forecast)."""
-        mon = self.forecast.monitor if self.forecast is not None else None
-        est = mon.estimate if mon is not None else None
-        if est is None or est is self._est_sent:
-            return
-        self._est_sent = est
-        t, y, meas = est
-        names = self.core.latest.block_columns()[1:1 + y.shape[0]] if self.core.latest is not None else None
-        if names is None:
-            return
-        self.pubs["estimate"].publish(m.state(t, frame, names, y))
-        obs = mon.observer
-        rms = getattr(obs, "innovation_rms", None)
-        rms = list(np.asarray(rms, dtype=float).reshape(-1)[:3]) if rms is not None else [math.nan] * 3
-        self.pubs["estimate_residual"].publish(m.joint_state(
-            t, frame, ["u_x", "u_y", "theta", "u_x_rms", "u_y_rms", "theta_rms"], [*(meas - y[:3]), *rms]))
-
     def _statuses(self) -> dict:
-        return {**self.core.status, **self.forecast_status}
+        return self.forecast.statuses() if self.forecast is not None else self.core.status
 
     def _apply(self, cfg: TwinNodeConfig) -> None:
         rate_changed = cfg.output_rate_hz != self.cfg.output_rate_hz
@@ -217,7 +174,7 @@ class TwinNode(Node):
                 self.get_logger().info(text)
         self.core.new_events.clear()
         if self.core.status:
-            with self._pub_lock:
+            with self._lock:
                 self.pubs["alarms"].publish(m.alarm_array(stamp, self._statuses(), self.core.run_id))
 
     def _tick(self) -> None:
@@ -238,8 +195,9 @@ class TwinNode(Node):
             self.pubs["measured_pose"].publish(m.pose_stamped(t, frame, out.measured[-1]))
         if out.residual is not None:
             self.pubs["residual"].publish(m.joint_state(t, frame, m.RESIDUAL_NAMES, out.residual[-1]))
-        self._publish_estimate(frame)
-        with self._pub_lock:
+        if self.forecast is not None:
+            self.forecast.publish_estimate(frame)
+        with self._lock:
             self.pubs["alarms"].publish(m.alarm_array(t, self._statuses(), self.core.run_id))
 
     def close(self) -> None:
@@ -247,13 +205,6 @@ class TwinNode(Node):
         self.core.save_checkpoint()
         if self.forecast is not None:
             self.forecast.close()
-            s = self.forecast.summary()
-            if "jobs" in s:
-                fw = s["first_warning"]
-                self.get_logger().info(
-                    f"impact forecast: {s['done']} of {s['jobs']} forecasts run ({s['dropped']} late, dropped), "
-                    f"{s['warnings']} warnings" + (f", the first at t = {fw[0]:.3f} s ({fw[1]:.2f} s ahead)" if fw else "")
-                    + f"; compute p50 {1e3 * s['compute_p50_s']:.1f} ms, p99 {1e3 * s['compute_p99_s']:.1f} ms")
 
 
 def main(args: list[str] | None = None) -> int:

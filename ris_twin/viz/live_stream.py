@@ -11,7 +11,7 @@ the 3D scene gets at most ``display_rate_hz`` frames per second of wall time (a 
 ``burst_frames``): when the test runs faster than real time or the viewer falls behind, the older
 frames of a window are dropped (counted in :attr:`LiveReport.frames_dropped`), never a sample.
 Impact forecasts (:meth:`LiveStream.add_forecast`) are logged at the display rate too: a tick logs the
-newest one (:class:`ris_twin.viz.scene_log.ForecastSink`), the ones it replaced are counted in
+newest one (:class:`ris_twin.viz._forecast.ForecastSink`), the ones it replaced are counted in
 :attr:`LiveReport.forecasts_dropped`.
 
 :func:`open_stream` makes the recording stream for ``spawn`` / ``web`` / a viewer URL and/or a file.

@@ -21,7 +21,17 @@ RATE = 1024.0
 DOC = {"motion_spec": "verteq2", "scale_percent": 160.0}
 
 
-def _feed(mode: str, *, pace_s: float = 0.0, kill_after: int | None = None):
+def _wait_done(svc: ForecastService, timeout_s: float = 20.0) -> None:
+    """Until every job made so far has been run or dropped (the worker's pace, not wall time, decides)."""
+    deadline = time.monotonic() + timeout_s
+    while svc.monitor is not None and time.monotonic() < deadline:
+        st = svc.monitor.stats
+        if st.done + st.dropped >= st.jobs and svc.monitor.pending is None:
+            return
+        time.sleep(0.005)
+
+
+def _feed(mode: str, *, sync: bool = False, kill_after: int | None = None):
     params = load_preset("single")
     test = synthetic_test(params, verteq2().scaled(160.0), 90.0, rate_hz=RATE, duration=4.0)
     eng = engine(test.twin_config())
@@ -36,13 +46,10 @@ def _feed(mode: str, *, pace_s: float = 0.0, kill_after: int | None = None):
             svc.feed(eng.process(blk), blk)
             if kill_after is not None and i == kill_after:
                 os.kill(svc._proc.pid, signal.SIGKILL)  # noqa: SLF001 - the fault under test
-            if pace_s:
-                time.sleep(pace_s)
-        deadline = time.monotonic() + 10.0
-        while mode != "inline" and kill_after is None and svc.monitor is not None \
-                and svc.monitor.stats.done + svc.monitor.stats.dropped < svc.monitor.stats.jobs \
-                and time.monotonic() < deadline:
-            time.sleep(0.05)
+            if sync and svc.monitor is not None:
+                _wait_done(svc)
+        if mode != "inline" and kill_after is None:
+            _wait_done(svc)
         return got, said, svc.summary()
     finally:
         svc.close()
@@ -50,10 +57,10 @@ def _feed(mode: str, *, pace_s: float = 0.0, kill_after: int | None = None):
 
 def test_a_worker_process_gives_the_inline_forecasts() -> None:
     inline, _s, sum_i = _feed("inline")
-    proc, said, sum_p = _feed("process", pace_s=64 / RATE / 4)  # 4x real time: the worker keeps up
+    proc, said, sum_p = _feed("process", sync=True)  # each job run before the next block: none dropped
     assert sum_i["dropped"] == 0 and len(inline) == sum_i["jobs"] >= 60
     by_t = {r.job.t0: r for r, _e, _rows in inline}
-    assert len(proc) >= 0.8 * len(inline), (len(proc), len(inline), sum_p, said)
+    assert len(proc) == len(inline) and sum_p["dropped"] == 0, (len(proc), len(inline), sum_p, said)
     same = 0
     for r, _e, _rows in proc:  # each forecast the worker made is the inline one at its stamp: bit for bit with
         ref = by_t[r.job.t0]  # the same drive fit (the fit is redone every 0.5 s of the jobs that ran)
@@ -63,7 +70,7 @@ def test_a_worker_process_gives_the_inline_forecasts() -> None:
         else:
             n = min(len(r.forecast.t), len(ref.forecast.t))
             np.testing.assert_allclose(r.forecast.states[:n, :3], ref.forecast.states[:n, :3], rtol=0, atol=1e-4)
-    # (the fits differ by ~1e-7 s of delay: a fit is redone every 0.5 s of the jobs that ran, which differ)
+    assert same == len(proc)  # the same jobs, so the same drive fits: the worker's forecasts are the inline ones
     warn = [e for _r, evs, _rows in proc for e in evs if e.level > 0]
     assert warn and any("worker process" in s for s in said)
     print(f"process: {same} bit for bit, {len(proc)} of {sum_p['jobs']} jobs run ({sum_p['dropped']} dropped); inline {len(inline)}")
@@ -76,7 +83,7 @@ def test_unpaced_jobs_are_dropped_and_counted() -> None:
 
 
 def test_a_killed_worker_is_said_once_and_the_twin_goes_on() -> None:
-    _got, said, s = _feed("process", pace_s=64 / RATE / 4, kill_after=20)
+    _got, said, s = _feed("process", sync=True, kill_after=20)
     dead = [x for x in said if "worker process ended" in x]
     assert len(dead) == 1, said
     assert s == {"problem": dead[0]}
