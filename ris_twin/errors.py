@@ -28,6 +28,11 @@ class RisTwinError(Exception):
         super().__init__(f"{field} = {value!r}{where}: {rule}")
 
 
+class RisTwinWarning(UserWarning):
+    """Base of the warnings ris_twin gives a user (one line each; the CLI prints them as
+    ``ris-twin COMMAND: warning: ...``)."""
+
+
 def one_line(exc: BaseException) -> str:
     """An unexpected exception as one line for a user: type, message and where it was raised
     (``file.py:123 in func``), never a traceback."""

@@ -6,6 +6,10 @@ Each :class:`Limit` is an argparse ``type=``: it turns the text into a number or
 ranges of :mod:`ris_twin.nodes._config` (``scale_percent`` [0, 1000], ``sample_rate_hz``
 [20, 100000], ``block_ms`` [0.01, 10000], ``duration_s`` [0, 1e5]) with 0 excluded where it would
 mean nothing to simulate.
+
+Besides the ranges, a scale that takes a record's PGA above :data:`MAX_PGA_G` (10 g, beyond any
+shake table) is refused unless ``--force`` is given (:func:`check_pga`), the same in simulate, live
+and sweep.
 """
 from __future__ import annotations
 
@@ -13,8 +17,27 @@ import argparse
 import math
 from dataclasses import dataclass
 
-__all__ = ["BLOCK_MS", "CABINETS", "CUTOFF_HZ", "DEMO_RATE", "DT", "DURATION", "LIMITS", "MASS", "SAMPLE_RATE",
-           "SCALE", "SCENE_RATE", "SERIES_RATE", "SWEEP_DT", "WORKERS", "Limit", "block_samples", "check_block"]
+__all__ = [
+    "BLOCK_MS",
+    "CABINETS",
+    "CUTOFF_HZ",
+    "DEMO_RATE",
+    "DT",
+    "DURATION",
+    "LIMITS",
+    "MASS",
+    "MAX_PGA_G",
+    "SAMPLE_RATE",
+    "SCALE",
+    "SCENE_RATE",
+    "SERIES_RATE",
+    "SWEEP_DT",
+    "WORKERS",
+    "Limit",
+    "block_samples",
+    "check_block",
+    "check_pga",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +139,22 @@ DEMO_RATE = Limit("--rate", 0.0, 1000.0, "a speed factor (0 = as fast as possibl
 LIMITS: tuple[Limit, ...] = (SCALE, SAMPLE_RATE, BLOCK_MS, DURATION, DT, CABINETS, MASS, WORKERS, CUTOFF_HZ,
                              SCENE_RATE, SERIES_RATE, DEMO_RATE)
 """Every limit, for the README table and the tests."""
+
+
+MAX_PGA_G = 10.0
+"""The largest scaled PGA (g) run without ``--force``: no shake table produces more."""
+
+
+def check_pga(pga_g: float, scale_percent: float, *, force: bool, option: str = "--scale", motion: str = ""
+              ) -> str | None:
+    """Why ``scale_percent`` of a record of PGA ``pga_g`` (g, at 100 %) is refused (None if it is not): the
+    scaled PGA is above :data:`MAX_PGA_G` and ``force`` is not set. One line naming the PGA and --force."""
+    scaled = pga_g * scale_percent / 100.0
+    if force or not scaled > MAX_PGA_G:
+        return None
+    what = f"{motion} has PGA {pga_g:.4g} g" if motion else f"PGA {pga_g:.4g} g"
+    return (f"{option} {scale_percent:g}: the scaled PGA would be {scaled:.4g} g ({what} at 100 %), above the "
+            f"{MAX_PGA_G:g} g that no shake table produces: lower {option}, or give --force to run it anyway")
 
 
 def block_samples(block_ms: float, sample_rate_hz: float) -> float:

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ris_twin.daq.errors import DaqError
+from ris_twin.motion import Printed, printed_precision
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -24,12 +25,18 @@ _DELIMS = {",": "comma", "\t": "tab", ";": "semicolon", "|": "bar", " ": "blank"
 
 
 class Delimited:
-    """A parsed file: ``delimiter``, ``names`` (c,), ``data`` (n, c) and ``lines`` (n,), the 1-based
-    file line of each data row."""
+    """A parsed file: ``delimiter``, ``names`` (c,), ``data`` (n, c), ``lines`` (n,), the 1-based
+    file line of each data row, and ``texts`` (n,), the data rows as read."""
 
-    def __init__(self, delimiter: str, names: list[str], data: NDArray[np.float64], lines: NDArray[np.int64]
-                 ) -> None:
+    def __init__(self, delimiter: str, names: list[str], data: NDArray[np.float64], lines: NDArray[np.int64],
+                 texts: list[str] | None = None) -> None:
         self.delimiter, self.names, self.data, self.lines = delimiter, names, data, lines
+        self.texts = texts or []
+
+    def printed(self, j: int) -> Printed:
+        """How column ``j`` is printed (its decimals and significant digits, read from the text), for
+        the uniform-time rule of :mod:`ris_twin.motion.timebase`."""
+        return printed_precision(_split(line, self.delimiter)[j].strip('"') for line in self.texts)
 
     @property
     def delimiter_name(self) -> str:
@@ -106,7 +113,7 @@ def load_delimited(path: Path) -> Delimited:
         raise DaqError("recording", src, "could not be parsed as numbers") from None
     if data.shape[1] != len(names):
         _scan(texts, line_no, names, delim, src)
-    return Delimited(delim, names, data, line_no)
+    return Delimited(delim, names, data, line_no, texts)
 
 
 def _scan(texts: list[str], line_no: NDArray[np.int64], names: list[str], delim: str, src: str) -> None:

@@ -25,19 +25,17 @@ as in MATLAB and a spreadsheet. Every refusal is one :class:`DaqError` naming th
 the row and the rule: a channel missing, unequal lengths, a non-finite value (the first bad row), a
 time that does not increase or is not uniform.
 
-**Uniform time, and its tolerance.** A time printed with 9 significant digits (``%.9g``) is off by
-at most q = 0.5 x 10^(e - 8), e = floor(log10 max|t|): q = 5e-9 s up to 10 s, 5e-7 s up to 1000 s.
-A step (a difference of two stamps) is then off by at most 2q and so is the median step, so the
-steps of a uniform grid differ from the median step by at most 4q; binary round-off adds 16 eps
-max|t|. That is the step tolerance (:func:`time_tolerance`); the stamps must also lie within twice
-it of the fitted grid t0 + i/rate (a slow drift). The tolerance must stay below a tenth of the step
-(a time column with too few digits for its rate and length is refused: leave it out and give
-``--rate``). The rate is (n - 1)/(t_last - t0), set to the nearest whole Hz when that is within
-the same precision.
+**Uniform time, and its tolerance**: the one rule of :mod:`ris_twin.motion.timebase` (also used by
+simulate, live and sweep for motion records): every step equals the mean step to within one unit in the
+last printed place of the column (read from the CSV text: ``%.9g`` stamps below 10 s have 1e-8 s,
+``%.6f`` stamps 1e-6 s; a MAT-file's doubles none) or 1e-3 of the step, whichever is larger, and every
+stamp lies on the grid t0 + (row - 1)/rate to within the same. A column whose steps scatter more is
+refused at its worst row with the deviation and what to do (resample, or leave the time out and give
+``--rate``); one printed too coarsely to tell is refused likewise. The rate is 1/(mean step), set to
+the nearest whole Hz when that is within the column's precision.
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +45,7 @@ import numpy as np
 
 from ris_twin.daq._matfile import Opaque, load_mat
 from ris_twin.daq.errors import DaqError
+from ris_twin.motion import Printed, check_uniform, stamp_tolerance
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -55,14 +54,12 @@ if TYPE_CHECKING:
 
     from ris_twin.daq.channel_map import ChannelMap
 
-__all__ = ["MAT_SUFFIXES", "SIG_DIGITS", "TEXT_SUFFIXES", "Recording", "check_time", "read_recording",
-           "time_tolerance"]
+__all__ = ["MAT_SUFFIXES", "TEXT_SUFFIXES", "Recording", "check_time", "read_recording"]
 
-SIG_DIGITS = 9
 MAT_SUFFIXES = (".mat",)
 TEXT_SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
 _TIME_RE = re.compile(r"^(time|t|tout)(\s*[\[(]\s*s\s*[\])]|_s)?$", re.IGNORECASE)
-_EPS = float(np.finfo(np.float64).eps)
+_INSTEAD = "leave the time column out and give --rate"
 # MCOS classes that hold signals: refused with the setting that saves a readable form
 _SIGNAL_CLASSES = ("timeseries", "tscollection", "Simulink.SimulationData.Dataset", "Simulink.SimulationOutput",
                    "timetable", "table", "Simulink.Timeseries", "Simulink.TsArray", "object")
@@ -102,6 +99,7 @@ class Recording:
 class _Time:
     where: str
     data: NDArray[np.float64]
+    printed: Printed | None = None
 
 
 @dataclass(slots=True)
@@ -124,66 +122,18 @@ class _Found:
     row: Callable[[int], str] = lambda i: f"row {i + 1}"
 
 
-def time_tolerance(t: NDArray[np.float64]) -> float:
-    """How far a step may differ from the median step and still be uniform (s): 4 q + 16 eps max|t|,
-    q = half a unit in the 9th significant digit of max|t| (see the module doc)."""
-    big = float(np.max(np.abs(t))) if t.size else 0.0
-    if big == 0.0 or not math.isfinite(big):
-        return 0.0
-    q = 0.5 * 10.0 ** (math.floor(math.log10(big)) - (SIG_DIGITS - 1))
-    return 4.0 * q + 16.0 * _EPS * big
-
-
-def check_time(t: NDArray[np.float64], where: str, src: str, row: Callable[[int], str] | None = None
-               ) -> tuple[float, float]:
-    """Check a time column and return (rate_hz, relative precision of the rate).
+def check_time(t: NDArray[np.float64], where: str, src: str, row: Callable[[int], str] | None = None,
+               printed: Printed | None = None) -> tuple[float, float]:
+    """Check a time column (:func:`ris_twin.motion.timebase.check_uniform`) and return (rate_hz, relative
+    precision of the rate).
 
     Raises:
-        DaqError: fewer than 2 stamps; a non-finite stamp; a stamp not after the one before; a step off
-            the median step by more than :func:`time_tolerance`, or a stamp off the grid by twice it;
-            a tolerance of a tenth of the step or more. Each names ``where`` and the row.
+        DaqError: fewer than 2 stamps; a non-finite stamp; a stamp not after the one before; a step off the
+            mean step, or a stamp off the grid, beyond the tolerance; too few digits to tell. Each names
+            ``where`` and the row.
     """
-    row = row or (lambda i: f"row {i + 1}")
-    n = t.shape[0]
-    if n < 2:
-        raise DaqError(where, f"{n} sample(s)", "a recording needs at least 2 samples", src)
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
-        raise DaqError(f"{where} {row(int(bad[0]))}", float(t[bad[0]]), "every time stamp must be finite", src)
-    tol = time_tolerance(t)
-    span = float(t[-1] - t[0])
-    if span > 0 and tol >= 0.1 * span / (n - 1):
-        raise DaqError(where, f"step {span / (n - 1):.6g} s", f"is printed too coarsely to resolve it (stamps up to "
-                       f"{float(np.max(np.abs(t))):.6g} s at {SIG_DIGITS} significant digits: +-{tol:.2g} s); print "
-                       "the time with more digits, or leave it out and give --rate", src)
-    steps = np.diff(t)
-    back = np.flatnonzero(steps <= 0)
-    if back.size:
-        i = int(back[0]) + 1
-        hint = (f" (a repeated stamp: is the time printed with fewer than {SIG_DIGITS} significant digits? Print more, "
-                "or leave it out and give --rate)") if t[i] == t[i - 1] else ""
-        raise DaqError(f"{where} {row(i)}", float(t[i]), f"time must increase: {row(i - 1)} is {float(t[i - 1])!r}"
-                       f"{hint}", src)
-    med = float(np.median(steps))
-    off = np.flatnonzero(np.abs(steps - med) > tol)
-    if off.size:
-        i = int(off[0]) + 1
-        raise DaqError(f"{where} {row(i)}", float(t[i]), f"time is not uniform: the step from {row(i - 1)} is "
-                       f"{steps[i - 1]:.9g} s, the median step {med:.9g} s (tolerance {tol:.2g} s, "
-                       f"{SIG_DIGITS} significant digits)", src)
-    h = span / (n - 1)
-    rel = (tol / 2.0) / span  # the mean step's precision, relative
-    rate = 1.0 / h
-    whole = float(round(rate))
-    if whole > 0 and abs(whole - rate) <= rel * rate:
-        rate = whole
-    grid = t[0] + np.arange(n) / rate
-    drift = np.flatnonzero(np.abs(t - grid) > 2.0 * tol)
-    if drift.size:
-        i = int(drift[0])
-        raise DaqError(f"{where} {row(i)}", float(t[i]), f"time is not uniform: {t[i] - grid[i]:.3g} s off the grid "
-                       f"t0 + (row - 1)/{rate:.9g} Hz that fits the column (tolerance {2 * tol:.2g} s)", src)
-    return rate, max(rel, 4.0 * _EPS)
+    tb = check_uniform(t, printed=printed, where=where, src=src, row=row, error=DaqError, instead=_INSTEAD)
+    return tb.rate_hz, tb.rate_rel_tol
 
 
 def read_recording(path: str | Path, cmap: ChannelMap) -> Recording:
@@ -220,14 +170,14 @@ def read_recording(path: str | Path, cmap: ChannelMap) -> Recording:
         tm = times[0]
         for other in times[1:]:
             if other.data.shape != tm.data.shape or not np.allclose(other.data, tm.data, rtol=0,
-                                                                    atol=time_tolerance(tm.data)):
+                                                                    atol=stamp_tolerance(tm.data, tm.printed)):
                 raise DaqError(other.where, f"{other.data.shape[0]} stamps", f"differs from {tm.where}: the channels "
                                "must share one time", src)
         if tm.data.shape[0] != n:
             raise DaqError(tm.where, f"{tm.data.shape[0]} stamps", f"must have one stamp per sample ({n}, as "
                            f"{cols[0].where}): unequal lengths", src)
         t, t_where = tm.data.astype(np.float64), tm.where
-        rate, rel = check_time(t, t_where, src, found.row)
+        rate, rel = check_time(t, t_where, src, found.row, tm.printed)
     elif n < 2:
         raise DaqError(cols[0].where, f"{n} sample(s)", "a recording needs at least 2 samples", src)
     ignored = [c.where for c in [*found.cols, *found.mats] if c.where not in used and c.where != t_where] + \
@@ -397,7 +347,7 @@ def _from_text(p: Path) -> _Found:
     tcols = [j for j, n in enumerate(d.names) if _is_time_name(n)]
     if len(tcols) > 1:
         raise DaqError("recording", [d.names[j] for j in tcols], "has more than one time column: keep one", str(p))
-    tm = _Time(f"column {d.names[tcols[0]]!r}", d.data[:, tcols[0]]) if tcols else None
+    tm = _Time(f"column {d.names[tcols[0]]!r}", d.data[:, tcols[0]], d.printed(tcols[0])) if tcols else None
     for j, n in enumerate(d.names):
         if j not in tcols:
             found.cols.append(_Col((n,), f"column {n!r}", d.data[:, j], tm))

@@ -1,38 +1,56 @@
 """ris_twin.motion: ground motions for the shake table.
 
 The pulse test and the VERTEQ-II-like Zone 4 record of thesis Ch. 2.2.4, PEER AT2 and CSV
-records, response spectra against the GR-63-CORE Zone 4 RRS, scaling, direction, resampling.
+records (one uniform-time rule, :mod:`ris_twin.motion.timebase`), response spectra against the GR-63-CORE Zone 4 RRS, scaling, direction, resampling.
 Accelerations are in m/s^2 (names ending in ``_g`` are in g, ``G = 9.80665`` m/s^2).
 """
 from __future__ import annotations
 
 from ris_twin.motion.direction import components, direction_vector, parse_direction
-from ris_twin.motion.errors import MotionError
+from ris_twin.motion.errors import MotionError, MotionWarning
 from ris_twin.motion.ground_motion import G, GroundMotion
 from ris_twin.motion.pulse import TABLE_PEAK_ACCEL_G, pulse
 from ris_twin.motion.records import load_record, read_at2, read_csv
 from ris_twin.motion.spec import load_motion
-from ris_twin.motion.spectrum import (RequiredSpectrum, RrsCheck, check_rrs, load_rrs,
-                                      response_spectrum)
+from ris_twin.motion.spectrum import (
+                                      RequiredSpectrum,
+                                      RrsCheck,
+                                      check_rrs,
+                                      load_rrs,
+                                      response_spectrum,
+)
 from ris_twin.motion.synthetic import verteq2
+from ris_twin.motion.timebase import (
+                                      Printed,
+                                      Timebase,
+                                      check_uniform,
+                                      printed_precision,
+                                      stamp_tolerance,
+)
 
 __all__ = [
-    "G",
-    "TABLE_PEAK_ACCEL_G",
-    "GroundMotion",
-    "MotionError",
-    "RequiredSpectrum",
-    "RrsCheck",
-    "check_rrs",
-    "components",
-    "direction_vector",
-    "load_motion",
-    "load_record",
-    "load_rrs",
-    "parse_direction",
-    "pulse",
-    "read_at2",
-    "read_csv",
-    "response_spectrum",
-    "verteq2",
+                                      "TABLE_PEAK_ACCEL_G",
+                                      "G",
+                                      "GroundMotion",
+                                      "MotionError",
+                                      "MotionWarning",
+                                      "Printed",
+                                      "RequiredSpectrum",
+                                      "RrsCheck",
+                                      "Timebase",
+                                      "check_rrs",
+                                      "check_uniform",
+                                      "components",
+                                      "direction_vector",
+                                      "load_motion",
+                                      "load_record",
+                                      "load_rrs",
+                                      "parse_direction",
+                                      "printed_precision",
+                                      "pulse",
+                                      "read_at2",
+                                      "read_csv",
+                                      "response_spectrum",
+                                      "stamp_tolerance",
+                                      "verteq2",
 ]

@@ -1,19 +1,29 @@
 """Recorded ground motions: PEER AT2 (in g) and two-column CSV files.
 
 Every malformed file raises ``MotionError`` with ``field`` = ``line N`` and ``source`` = the file.
+
+Units: the header decides. An AT2 file is in g. A CSV acceleration column is in m/s^2 (``ag``, or any
+name) unless its name ends in ``_g`` (``ag_g``: g). No other unit is read (a record in cm/s^2 must be
+converted). A peak implausible for the unit the header names gets one :class:`MotionWarning` line
+naming the likely unit and the header to use: a PGA below 0.01 m/s^2 (``ag``: likely g), above 20 g
+(``ag_g``: likely m/s^2; ``ag`` or AT2: likely cm/s^2). The time column follows the uniform-time rule
+of :mod:`ris_twin.motion.timebase` (every step the mean step to within one ULP of the printed digits,
+or 1e-3 of the step).
 """
 from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ris_twin.motion.errors import MotionError
+from ris_twin.motion.errors import MotionError, MotionWarning
 from ris_twin.motion.ground_motion import G, GroundMotion
+from ris_twin.motion.timebase import check_uniform, printed_precision
 
-__all__ = ["read_at2", "read_csv", "load_record"]
+__all__ = ["load_record", "read_at2", "read_csv"]
 
 _NUM = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[EeDd][-+]?\d+)?)"
 # NGA style: "NPTS=  4000, DT= .01000 SEC" (also "NPTS= 4000, DT= 0.0100 SEC," and lower case)
@@ -21,7 +31,28 @@ _HDR_NGA = re.compile(
     r"^\s*NPTS\s*=\s*(\d+)\s*[, ]\s*DT\s*=\s*" + _NUM + r"\s*(?:SEC\w*)?\s*,?\s*$", re.IGNORECASE)
 # old PEER style: "4164 0.0100 NPTS, DT"
 _HDR_OLD = re.compile(r"^\s*(\d+)\s*,?\s+" + _NUM + r"\s+NPTS\s*,\s*DT\b.*$", re.IGNORECASE)
-_UNIFORM_RTOL = 1e-6
+MIN_PGA = 0.01
+"""A PGA below this (m/s^2) is implausible for m/s^2 (a record in g under an m/s^2 header)."""
+MAX_PGA_G = 20.0
+"""A PGA above this (g) is implausible for any record (the next unit down: m/s^2 for g, cm/s^2 for m/s^2)."""
+_INSTEAD = "give the step instead: write it as a PEER AT2 file (an 'NPTS= n, DT= dt SEC' header, values in g)"
+
+
+def _check_units(ag: np.ndarray, column: str, unit: str, src: str) -> None:
+    """Warn (one line) when the peak of ``ag`` (m/s^2) is implausible for ``unit`` (``g`` or ``m/s^2``)."""
+    pga = float(np.max(np.abs(ag)))
+    peak = f"{pga / G:.4g} g" if unit == "g" else f"{pga:.4g} m/s^2 ({pga / G:.4g} g)"
+    if unit == "m/s^2" and pga < MIN_PGA:
+        why = f"below {MIN_PGA:g} m/s^2: if the values are in g, name the column '{column}_g'"
+    elif pga > MAX_PGA_G * G:
+        why = (f"above {MAX_PGA_G:g} g: if the values are in m/s^2, name the column '{column.removesuffix('_g')}'"
+               if column.lower().endswith("_g") else
+               f"above {MAX_PGA_G:g} g: if the values are in cm/s^2 (gal), divide them by 100 (m/s^2, '{column}') "
+               "or by 980.665 (g, 'ag_g' in a CSV)")
+    else:
+        return
+    warnings.warn(f"{src}: the {column!r} column is read in {unit} (its header) and peaks at {peak}, {why}",
+                  MotionWarning, stacklevel=3)
 
 
 def _read_lines(path: Path) -> list[str]:
@@ -86,19 +117,23 @@ def read_at2(path: str | Path) -> GroundMotion:
         raise MotionError(f"line {last}", len(values), f"file ends after {len(values)} values, "
                           f"fewer than NPTS = {npts} (line 4)", src)
     ag = np.asarray(values) * G
+    _check_units(ag, "AT2 values", "g", src)
     return GroundMotion(ag, dt, p.stem, src)
 
 
 def read_csv(path: str | Path) -> GroundMotion:
     """A CSV record: a header row, then time [s] in column 1 and acceleration in column 2.
 
-    The acceleration is in m/s^2 unless its column name ends in ``_g`` (then g). Lines starting
-    with ``#`` and blank lines are skipped. The time must increase uniformly (relative tolerance
-    1e-6 of the mean step); the first time becomes ``t0``.
+    The acceleration is in m/s^2 unless its column name ends in ``_g`` (then g); a peak implausible
+    for that unit is warned about (module doc). Lines starting with ``#`` and blank lines are
+    skipped. The time must increase uniformly (:func:`ris_twin.motion.timebase.check_uniform`: every
+    step the mean step to within one ULP of its printed digits, or 1e-3 of the step); the first time
+    becomes ``t0``.
 
     Raises:
         MotionError: empty file, missing header, wrong number of columns, a value that is not a
-            number, fewer than 2 rows, time not increasing or not uniform (names file and line).
+            number, fewer than 2 rows, time not increasing or not uniform (names file and line; the
+            worst line of a non-uniform time, its deviation and what to do).
     """
     p = Path(path)
     src = str(p)
@@ -117,6 +152,7 @@ def read_csv(path: str | Path) -> GroundMotion:
         raise MotionError(f"line {hdr_no}", ",".join(header), "missing header row: expected column "
                           "names such as 't,ag' or 't,ag_g'", src)
     in_g = header[1].lower().endswith("_g")
+    t_text: list[str] = []
     t_list: list[float] = []
     a_list: list[float] = []
     line_nos: list[int] = []
@@ -126,22 +162,16 @@ def read_csv(path: str | Path) -> GroundMotion:
                               "the header", src)
         t_list.append(_number(cells[0], i, src))
         a_list.append(_number(cells[1], i, src))
+        t_text.append(cells[0])
         line_nos.append(i)
     if len(t_list) < 2:
         raise MotionError(f"line {rows[-1][0]}", len(t_list), "need at least 2 data rows", src)
     t = np.asarray(t_list)
-    steps = np.diff(t)
-    if np.any(steps <= 0):
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise MotionError(f"line {line_nos[k]}", t_list[k], "time must increase", src)
-    dt = (t[-1] - t[0]) / (t.size - 1)
-    off = np.abs(t - (t[0] + np.arange(t.size) * dt)) > _UNIFORM_RTOL * dt
-    if np.any(off):
-        k = int(np.flatnonzero(off)[0])
-        raise MotionError(f"line {line_nos[k]}", t_list[k], f"time must be uniform (dt = {dt:g} s "
-                          f"within {_UNIFORM_RTOL:g} relative)", src)
+    tb = check_uniform(t, printed=printed_precision(t_text), src=src, row=lambda k: f"line {line_nos[k]}",
+                       instead=_INSTEAD)
     ag = np.asarray(a_list) * (G if in_g else 1.0)
-    return GroundMotion(ag, float(dt), p.stem, src, t0=float(t[0]))
+    _check_units(ag, header[1], "g" if in_g else "m/s^2", src)
+    return GroundMotion(ag, tb.dt, p.stem, src, t0=tb.t0)
 
 
 def load_record(path: str | Path) -> GroundMotion:

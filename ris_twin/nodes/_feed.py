@@ -6,7 +6,9 @@ the bag and running the simulation happen here (through ris_twin.io and ris_twin
 """
 from __future__ import annotations
 
+import logging
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -68,7 +70,11 @@ class Feed:
 def sim_feed(cfg: SourceConfig) -> Feed:
     """The simulated test of ``cfg`` (platform, motion, scale, direction, noise), block by block."""
     params, deg = cfg.platform, cfg.direction_deg
-    motion = load_motion(cfg.motion).scaled(cfg.scale_percent)
+    with warnings.catch_warnings(record=True) as said:  # a unit warning: one log line, not Python's two
+        warnings.simplefilter("always")
+        motion = load_motion(cfg.motion).scaled(cfg.scale_percent)
+    for w in said:
+        logging.getLogger(__name__).warning("%s", w.message)
     noise = SensorNoise(lvdt_std=cfg.lvdt_noise_m, string_pot_std=cfg.string_pot_noise_m,
                         accel_std=cfg.accel_noise, seed=cfg.noise_seed)
     test = synthetic_test(params, motion, deg, rate_hz=cfg.sample_rate_hz, noise=noise,

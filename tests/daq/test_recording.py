@@ -11,12 +11,8 @@ import pytest
 import scipy.io as sio
 
 from ris_twin.daq import DaqError, load_channel_map
-from ris_twin.daq.recording import (
-    SIG_DIGITS,
-    check_time,
-    read_recording,
-    time_tolerance,
-)
+from ris_twin.daq.recording import check_time, read_recording
+from ris_twin.motion import Printed, stamp_tolerance
 
 CMAP = load_channel_map()
 NAMES = [c.name for c in CMAP.channels]
@@ -254,12 +250,16 @@ def test_tsv_and_semicolons_and_a_time_unit(tmp_path: Path) -> None:
     _same(read_recording(write_csv(tmp_path / "n.csv", t=None), CMAP), t=None, tol=0.5e-6 + 1e-12)
 
 
-def test_time_tolerance_is_four_half_units_of_the_9th_digit() -> None:
+def test_stamp_tolerance_is_one_printed_ulp_or_a_thousandth_of_the_step() -> None:
     eps = np.finfo(float).eps
-    assert SIG_DIGITS == 9
-    assert time_tolerance(np.array([0.0, 5.0])) == pytest.approx(4 * 0.5e-8 + 16 * eps * 5.0, rel=1e-12)
-    assert time_tolerance(np.array([0.0, 600.0])) == pytest.approx(4 * 0.5e-6 + 16 * eps * 600.0, rel=1e-12)
-    assert time_tolerance(np.zeros(3)) == 0.0
+    nine = Printed(decimals=12, digits=9)  # %.9g
+    t = np.arange(2 ** 14) / 4096.0
+    assert nine.ulp(t[-1]) == pytest.approx(1e-8, rel=1e-12)  # max|t| = 4 s: the 9th digit is 1e-8 s
+    assert stamp_tolerance(t, nine) == pytest.approx(1e-3 / 4096.0, rel=1e-12)  # under the floor of 1e-3 dt
+    assert stamp_tolerance(600.0 + t, nine) == pytest.approx(1e-6 + 8 * eps * (600 + t[-1]), rel=1e-12)
+    assert stamp_tolerance(t, Printed(decimals=6, digits=7)) == pytest.approx(1e-6 + 8 * eps * t[-1], rel=1e-12)
+    assert stamp_tolerance(t) == pytest.approx(1e-3 / 4096.0, rel=1e-12)  # binary: the floor
+    assert stamp_tolerance(np.zeros(3)) == 0.0
 
 
 # --- refusals -------------------------------------------------------------------------------------------
@@ -320,8 +320,9 @@ def test_the_first_non_finite_row_is_named(tmp_path: Path) -> None:
 def test_a_time_that_is_not_uniform_or_does_not_increase_is_named(tmp_path: Path) -> None:
     keep = np.r_[0:150, 151:N]  # sample 151 (row 151 in MATLAB's numbering) was lost
     with pytest.raises(DaqError, match=r"column 'time' row 151 \(line 152\) = 0.147.*time is not uniform: the step from "
-                                       r"row 150 \(line 151\) is 0.00195312\d s, the median step 0.0009765625 s "
-                                       r"\(tolerance .*9 significant digits\)"):
+                                       r"row 150 \(line 151\) is 0.00195312\d s, \+0.000973 s \(\+99.3 %\) off the mean "
+                                       r"step 0.000979\d+ s \(the worst step; tolerance .*\); resample the record onto "
+                                       r"a uniform step, or leave the time column out and give --rate"):
         read_recording(write_csv(tmp_path / "drop.csv", T[keep], RAW[keep]), CMAP)
     t = T.copy()
     t[100] = t[99]
@@ -332,10 +333,14 @@ def test_a_time_that_is_not_uniform_or_does_not_increase_is_named(tmp_path: Path
     with pytest.raises(DaqError, match=r"variable 'daq.time' row 201 = .*not uniform"):
         read_recording(savemat(tmp_path / "jit.mat", {"daq": swt([RAW], [""], t=t)}), CMAP)
     with pytest.raises(DaqError, match=r"column 'time' row 23 \(line 24\) = 100.021 .*time must increase: row 22 "
-                                       r"\(line 23\) is 100.021 \(a repeated stamp: .*fewer than 9 significant digits"):
+                                       r"\(line 23\) is 100.021 \(a repeated stamp: .*too few digits\? Print more, or "
+                                       r"leave the time column out and give --rate"):
         read_recording(write_csv(tmp_path / "coarse.csv", 100.0 + T, tfmt="%.6g"), CMAP)
-    with pytest.raises(DaqError, match=r"column 'time' = 'step 1.6.*e-05 s' .*printed too coarsely.*give --rate"):
+    with pytest.raises(DaqError, match=r"column 'time' row 2 \(line 3\) = 200000.0 .*a repeated stamp"):
         read_recording(write_csv(tmp_path / "long.csv", 2e5 + np.arange(N) / 65536.0, tfmt="%.9g"), CMAP)
+    with pytest.raises(DaqError, match=r"column 'time' = 'step 0.00097\d+ s' .*printed too coarsely to resolve the step "
+                                       r".*1 ULP = 0.0001 s.*print it with more digits, or .*give --rate"):
+        read_recording(write_csv(tmp_path / "few.csv", 10.0 + T, tfmt="%.4f"), CMAP)
 
 
 def test_a_slow_drift_off_the_grid_is_refused() -> None:

@@ -95,8 +95,10 @@ def test_read_csv(tmp_path: Path, col: str, factor: float) -> None:
 
 
 def test_csv_non_uniform_time(tmp_path: Path) -> None:
-    p = _write(tmp_path, "nu.csv", ["t,ag", "0,0", "0.01,1", "0.025,2", "0.03,0"])
-    with pytest.raises(MotionError, match=r"line 4 = 0\.025 .*nu\.csv.*uniform"):
+    rows = ["t,ag"] + [f"{k / 100:.4f},0" for k in range(100) if k != 3]  # the sample at 0.03 s was lost
+    p = _write(tmp_path, "nu.csv", rows)
+    with pytest.raises(MotionError, match=r"line 5 = 0\.04 .*nu\.csv.*uniform: the step from line 4 is 0\.02 s, "
+                                          r"\+0\.0099 s \(\+98 %\) off the mean step 0\.0101020408 s.*resample"):
         read_csv(p)
 
 
@@ -126,3 +128,33 @@ def test_load_record_suffix_and_missing(tmp_path: Path) -> None:
         load_record(tmp_path / "x.txt")
     with pytest.raises(MotionError, match=r"file = .*nope\.csv.*does not exist"):
         load_record(tmp_path / "nope.csv")
+
+
+def _pga_record(tmp_path: Path, col: str, peak: float) -> Path:
+    t = np.arange(400) / 100.0
+    return _write(tmp_path, f"{col}.csv", [f"t,{col}"] + [f"{x:.2f},{peak * np.sin(3 * x):.9g}" for x in t])
+
+
+@pytest.mark.parametrize(("col", "peak", "says"), [
+    ("ag", 0.005, (r"'ag' column is read in m/s\^2 \(its header\) and peaks at 0\.005 m/s\^2 .*below 0\.01 m/s\^2: "
+                   r"if the values are in g, name the column 'ag_g'")),
+    ("ag_g", 35.0, (r"'ag_g' column is read in g \(its header\) and peaks at 35 g, above 20 g: if the values are in "
+                    r"m/s\^2, name the column 'ag'")),
+    ("ag", 1500.0, (r"'ag' column .* peaks at 1500 m/s\^2 \(153 g\), above 20 g: if the values are in cm/s\^2 "
+                    r"\(gal\), divide them by 100")),
+])
+def test_a_peak_implausible_for_the_header_unit_is_warned(tmp_path: Path, col: str, peak: float, says: str) -> None:
+    from ris_twin.motion.errors import MotionWarning
+
+    with pytest.warns(MotionWarning, match=says):
+        m = read_csv(_pga_record(tmp_path, col, peak))
+    assert m.pga == pytest.approx(peak * (G if col.endswith("_g") else 1.0), rel=1e-3)  # read as the header says
+
+
+@pytest.mark.parametrize(("col", "peak"), [("ag", 0.02), ("ag", 150.0), ("ag_g", 0.001), ("ag_g", 15.0)])
+def test_a_plausible_peak_is_not_warned(tmp_path: Path, col: str, peak: float) -> None:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_csv(_pga_record(tmp_path, col, peak))

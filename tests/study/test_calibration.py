@@ -74,7 +74,7 @@ def test_bad_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert "line 7, column 'u'" in capsys.readouterr().err
     assert run_calibrate_cli(parser.parse_args([str(tmp_path / "r.mcap"), "--out", "o.yaml"])) == 2
     assert "r.mcap" in (err := capsys.readouterr().err) and "cannot be read" in err
-    with pytest.raises(CalibrationError, match="t = .*uniform"):
+    with pytest.raises(CalibrationError, match="t row 151 = 5.0: time is not uniform"):
         FreeResponseRecord(np.r_[np.arange(150) * 0.01, 5.0], np.zeros(151), np.zeros(151))
     with pytest.raises(CalibrationError, match="--x0"):
         rec = FreeResponseRecord(np.arange(200) * 0.01, np.zeros(200), np.zeros(200))
