@@ -10,7 +10,15 @@ The model arrays are passed explicitly (numba cannot take dataclasses):
 * ``xi``  (n, 2) bowl centres in the top frame (m)
 * ``mgb`` (n,)   m g b_i (N), the weight each bearing carries (eq 4.8 / 4.12)
 * ``cd``  (n,)   ball damping c_i (N s/m)
-* ``sc``  (9,)   [M, I_G, e_x, e_y, R, r*, s, r_max, s1]
+* ``fr``  (n,)   rolling-resistance force amplitude mu_i W_i of each ball (N); zero except for the
+  ``rolling`` damping model (elastomer-lined dishes, docs/damping.md)
+* ``sc``  (10,)  [M, I_G, e_x, e_y, R, r*, s, r_max, s1, v_reg]
+
+The damping force of ball i is ``f^d_i = c_i v_i + fr_i tanh(|v_i|/v_reg) v_i/|v_i|`` with
+``v_i = dr_i/dt``: viscous plus a rate-independent rolling resistance, regularised by the tanh so the
+right-hand side is smooth (it is an analytic function of v_i: ``tanh(x)/x`` is even in x). The
+rolling term is evaluated only where ``fr_i > 0``, so the other damping models run the same
+floating-point operations as before it existed (bit-identical results).
 
 Why hand-written rather than a library: the state is small (6 + 2n), the step is fixed and must be
 resumable sample by sample for the live twin; a compiled RK4 on preallocated arrays is what
@@ -27,7 +35,7 @@ from ris_twin._jit import HAVE_NUMBA, njit
 
 __all__ = ["rhs_into", "rk4_block", "rhs_many", "rhs_ref", "rk4_block_ref", "HAVE_NUMBA", "SC_FIELDS"]
 
-SC_FIELDS = ("M", "I_G", "e_x", "e_y", "R", "r_star", "s", "r_max", "s1")
+SC_FIELDS = ("M", "I_G", "e_x", "e_y", "R", "r_star", "s", "r_max", "s1", "v_reg")
 
 
 @njit
@@ -41,7 +49,17 @@ def _g_over_r(r, R, rs, s, rm, s1):  # type: ignore[no-untyped-def]
 
 
 @njit
-def rhs_into(y, agx, agy, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
+def _rolling_factor(vx, vy, fr, vr):  # type: ignore[no-untyped-def]
+    """fr tanh(|v|/vr)/|v|: the rolling resistance is this times v (finite at v = 0, -> fr/vr)."""
+    v = math.sqrt(vx * vx + vy * vy)
+    x = v / vr
+    if x < 1e-6:
+        return fr / vr * (1.0 - x * x / 3.0)
+    return fr * math.tanh(x) / v
+
+
+@njit
+def rhs_into(y, agx, agy, xi, mgb, cd, fr, sc, out):  # type: ignore[no-untyped-def]
     """dy/dt of the state of eq 5.2 for ground acceleration (agx, agy); writes ``out``.
 
     Implements eq 4.2 (ball kinematics) and eq 4.11 with the typos resolved (see
@@ -78,6 +96,10 @@ def rhs_into(y, agx, agy, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
         gu = mgb[i] * _g_over_r(math.sqrt(qx * qx + qy * qy), R, rs, s, rm, s1)
         Fx = cd[i] * drx + gl * rx + gu * qx
         Fy = cd[i] * dry + gl * ry + gu * qy
+        if fr[i] > 0.0:
+            k = _rolling_factor(drx, dry, fr[i], sc[9])
+            Fx += k * drx
+            Fy += k * dry
         fx += Fx
         fy += Fy
         tq += -wy * Fx + wx * Fy
@@ -101,7 +123,7 @@ def rhs_into(y, agx, agy, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
 
 
 @njit
-def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, sc, states, derivs):  # type: ignore[no-untyped-def]
+def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, fr, sc, states, derivs):  # type: ignore[no-untyped-def]
     """Advance ``y`` over the samples of ``ag`` with one classical RK4 step of ``h`` per sample.
 
     The step from sample k-1 (value ``a0`` for the first one) to sample k uses a_{k-1}, the
@@ -116,6 +138,7 @@ def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, sc, states, derivs):  # type
         ag: (k, 2) ground accelerations of the new samples (m/s^2).
         agm: (k, 2) ground accelerations at the step midpoints (m/s^2).
         h: step (s), the sample interval.
+        xi, mgb, cd, fr, sc: the model arrays (module docstring).
         states: (k, ns) output, the state at each new sample.
         derivs: (k, ns) output, dy/dt at each new sample (u'', theta'' in columns 3-5).
     """
@@ -131,16 +154,16 @@ def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, sc, states, derivs):  # type
         amy = agm[k, 1]
         for j in range(ns):
             tmp[j] = y[j] + 0.5 * h * kcur[j]
-        rhs_into(tmp, amx, amy, xi, mgb, cd, sc, k2)
+        rhs_into(tmp, amx, amy, xi, mgb, cd, fr, sc, k2)
         for j in range(ns):
             tmp[j] = y[j] + 0.5 * h * k2[j]
-        rhs_into(tmp, amx, amy, xi, mgb, cd, sc, k3)
+        rhs_into(tmp, amx, amy, xi, mgb, cd, fr, sc, k3)
         for j in range(ns):
             tmp[j] = y[j] + h * k3[j]
-        rhs_into(tmp, a1x, a1y, xi, mgb, cd, sc, k4)
+        rhs_into(tmp, a1x, a1y, xi, mgb, cd, fr, sc, k4)
         for j in range(ns):
             y[j] += h / 6.0 * (kcur[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-        rhs_into(y, a1x, a1y, xi, mgb, cd, sc, kcur)
+        rhs_into(y, a1x, a1y, xi, mgb, cd, fr, sc, kcur)
         for j in range(ns):
             states[k, j] = y[j]
             derivs[k, j] = kcur[j]
@@ -149,10 +172,10 @@ def rk4_block(y, kcur, a0, ag, agm, h, xi, mgb, cd, sc, states, derivs):  # type
 
 
 @njit
-def rhs_many(states, ag, xi, mgb, cd, sc, out):  # type: ignore[no-untyped-def]
+def rhs_many(states, ag, xi, mgb, cd, fr, sc, out):  # type: ignore[no-untyped-def]
     """dy/dt at many (state, input) pairs: ``states`` (k, ns), ``ag`` (k, 2) -> ``out`` (k, ns)."""
     for k in range(states.shape[0]):
-        rhs_into(states[k], ag[k, 0], ag[k, 1], xi, mgb, cd, sc, out[k])
+        rhs_into(states[k], ag[k, 0], ag[k, 1], xi, mgb, cd, fr, sc, out[k])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -167,7 +190,8 @@ def _g_over_r_ref(r: NDArray[np.float64], sc: NDArray[np.float64]) -> NDArray[np
 
 
 def rhs_ref(y: NDArray[np.float64], ag: NDArray[np.float64], xi: NDArray[np.float64],
-            mgb: NDArray[np.float64], cd: NDArray[np.float64], sc: NDArray[np.float64]) -> NDArray[np.float64]:
+            mgb: NDArray[np.float64], cd: NDArray[np.float64], fr: NDArray[np.float64],
+            sc: NDArray[np.float64]) -> NDArray[np.float64]:
     """NumPy twin of :func:`rhs_into`: returns dy/dt, shape (ns,). ``ag`` is (2,)."""
     M, IG, ex, ey = sc[0:4]
     D = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -180,7 +204,11 @@ def rhs_ref(y: NDArray[np.float64], ag: NDArray[np.float64], xi: NDArray[np.floa
     dr = 0.5 * (du + dth * w @ D.T)
     fl = (mgb * _g_over_r_ref(np.linalg.norm(r, axis=1), sc))[:, None] * r
     fu = (mgb * _g_over_r_ref(np.linalg.norm(q, axis=1), sc))[:, None] * q
-    F = cd[:, None] * dr + fl + fu
+    speed = np.linalg.norm(dr, axis=1)
+    x = speed / sc[9]
+    # fr tanh(x)/|v|, with its limit fr/v_reg at v = 0 (the series of tanh(x)/x below x = 1e-6)
+    roll = fr * np.where(x < 1e-6, (1.0 - x * x / 3.0) / sc[9], np.tanh(x) / np.where(speed > 0, speed, 1.0))
+    F = cd[:, None] * dr + fl + fu + roll[:, None] * dr
     dre = D @ Rt @ np.array([ex, ey])
     IO = IG + M * (ex * ex + ey * ey)
     A = np.array([[M, 0.0, M * dre[0]], [0.0, M, M * dre[1]], [M * dre[0], M * dre[1], IO]])
@@ -194,7 +222,7 @@ def rhs_ref(y: NDArray[np.float64], ag: NDArray[np.float64], xi: NDArray[np.floa
 def rk4_block_ref(y: NDArray[np.float64], a0: NDArray[np.float64], ag: NDArray[np.float64],
                   agm: NDArray[np.float64] | None, h: float,
                   xi: NDArray[np.float64], mgb: NDArray[np.float64], cd: NDArray[np.float64],
-                  sc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                  fr: NDArray[np.float64], sc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """NumPy twin of :func:`rk4_block` (no in-place state): returns (states, derivs), (k, ns)."""
     y = np.array(y, dtype=np.float64)
     prev = np.array(a0, dtype=np.float64)
@@ -202,12 +230,12 @@ def rk4_block_ref(y: NDArray[np.float64], a0: NDArray[np.float64], ag: NDArray[n
     ag = np.asarray(ag, dtype=np.float64)
     for k, a1 in enumerate(ag):
         am = 0.5 * (prev + a1) if agm is None else agm[k]
-        k1 = rhs_ref(y, prev, xi, mgb, cd, sc)
-        k2 = rhs_ref(y + 0.5 * h * k1, am, xi, mgb, cd, sc)
-        k3 = rhs_ref(y + 0.5 * h * k2, am, xi, mgb, cd, sc)
-        k4 = rhs_ref(y + h * k3, a1, xi, mgb, cd, sc)
+        k1 = rhs_ref(y, prev, xi, mgb, cd, fr, sc)
+        k2 = rhs_ref(y + 0.5 * h * k1, am, xi, mgb, cd, fr, sc)
+        k3 = rhs_ref(y + 0.5 * h * k2, am, xi, mgb, cd, fr, sc)
+        k4 = rhs_ref(y + h * k3, a1, xi, mgb, cd, fr, sc)
         y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         states.append(y.copy())
-        derivs.append(rhs_ref(y, a1, xi, mgb, cd, sc))
+        derivs.append(rhs_ref(y, a1, xi, mgb, cd, fr, sc))
         prev = a1
     return np.array(states), np.array(derivs)

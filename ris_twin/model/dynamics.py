@@ -39,7 +39,9 @@ Resulting equations (implemented in ``_kernels.rhs_into``)::
                                                               2
 
 with ``f^L_i = m g b_i eta'(r_i) r_hat_i``, ``f^U_i = m g b_i eta'(q_i) q_hat_i`` (eq 4.12) and
-``f^d_i = c_i r_i'`` (eq 5.5 by default, eq 4.14 as an option).
+``f^d_i = c_i r_i'`` (eq 5.5 by default, eq 4.14 as an option), plus for elastomer-lined dishes
+(damping model ``rolling``, docs/damping.md) the regularised rolling resistance
+``mu_i m g b_i tanh(|r_i'|/v_reg) r_i'/|r_i'|``.
 
 Energy (for the conservation tests): ``E = M |u' + theta' D R e|^2/2 + I_G theta'^2/2 + V``, the
 platform's kinetic energy relative to the table plus the potential; it is constant without damping
@@ -70,6 +72,7 @@ class ModelArrays(NamedTuple):
     xi: NDArray[np.float64]
     mgb: NDArray[np.float64]
     cd: NDArray[np.float64]
+    fr: NDArray[np.float64]
     sc: NDArray[np.float64]
 
 
@@ -81,12 +84,13 @@ def model_arrays(p: PlatformParams) -> ModelArrays:
     if not IG > 0.0:  # cannot happen with validated params; a guard for hand-made ones
         raise ParameterError("PlatformParams", p, f"I_G = I_O - M|e|^2 = {IG} must be > 0")
     b = p.bowl
-    sc = np.array([M, IG, p.ecc_x, p.ecc_y, b.radius, b.r_star, b.slope, b.r_max, b.lip_slope])
+    sc = np.array([M, IG, p.ecc_x, p.ecc_y, b.radius, b.r_star, b.slope, b.r_max, b.lip_slope, p.damping.v_reg])
     mgb = p.cabinet_mass * p.gravity * geometry.bearing_weights(p)
     return ModelArrays(
         np.ascontiguousarray(geometry.bearing_positions(p)),
         np.ascontiguousarray(mgb),
         np.ascontiguousarray(geometry.damping_coefficients(p)),
+        np.ascontiguousarray(geometry.rolling_resistance(p)),
         sc,
     )
 
@@ -100,7 +104,7 @@ def rhs(y: NDArray[np.float64], ag: NDArray[np.float64], arrays: ModelArrays) ->
     """dy/dt for state ``y`` (ns,) and ground acceleration ``ag`` (2,) m/s^2 (compiled kernel)."""
     out = np.empty_like(y)
     _kernels.rhs_into(np.ascontiguousarray(y, dtype=np.float64), float(ag[0]), float(ag[1]),
-                      arrays.xi, arrays.mgb, arrays.cd, arrays.sc, out)
+                      arrays.xi, arrays.mgb, arrays.cd, arrays.fr, arrays.sc, out)
     return out
 
 

@@ -136,7 +136,8 @@ class RealTimeStepper:
         states = np.empty((k, self.y.shape[0]))
         derivs = np.empty((k, self.y.shape[0]))
         a = self.arrays
-        _kernels.rk4_block(self.y, self.kcur, self.a0, ag, ag_mid, self.dt, a.xi, a.mgb, a.cd, a.sc, states, derivs)
+        _kernels.rk4_block(self.y, self.kcur, self.a0, ag, ag_mid, self.dt, a.xi, a.mgb, a.cd, a.fr, a.sc, states,
+                           derivs)
         self.n_steps += k
         return states, derivs
 
@@ -153,7 +154,7 @@ def _grid(dt: float, duration: float) -> tuple[int, NDArray[np.float64]]:
 def _rhs_many(states: NDArray[np.float64], ag: NDArray[np.float64], arrays: ModelArrays) -> NDArray[np.float64]:
     out = np.empty_like(states)
     _kernels.rhs_many(np.ascontiguousarray(states), np.ascontiguousarray(ag), arrays.xi, arrays.mgb, arrays.cd,
-                      arrays.sc, out)
+                      arrays.fr, arrays.sc, out)
     return out
 
 

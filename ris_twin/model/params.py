@@ -40,7 +40,7 @@ __all__ = [
 GRAVITY = 9.81
 """Gravitational acceleration used by the model (m/s^2). The thesis' Matlab model used 9.81."""
 
-DAMPING_MODELS = ("calibrated", "theoretical", "constant", "none")
+DAMPING_MODELS = ("calibrated", "theoretical", "constant", "none", "rolling")
 
 
 def _check(cls: str, name: str, value: Any, ok: bool, rule: str, source: str | None) -> None:
@@ -85,23 +85,46 @@ class BowlParams:
                "must be in [0, 1e7] 1/m", s)
 
 
+#: Defaults of the ``rolling`` model: the elastomer-lined ("damped") dishes of thesis Table 3.1, fitted
+#: to its four pulse tests (single and ganged, front-to-back and side-to-side, n = 0.5) by
+#: ``ris_twin.study.calibration.fit_table_3_1`` (docs/damping.md). They act only when model == "rolling".
+ROLLING_MU_R = 0.06842
+ROLLING_LOAD_EXPONENT = 0.5524
+ROLLING_LOAD_REF = 1765.8     # N: 720 kg x 9.81 m/s^2 / 4, an exterior ball of the experimental cabinet
+ROLLING_V_REG = 0.005         # m/s
+ROLLING_C_EXTERIOR = 472.2    # N s/m, the viscous part (interior bearings 2x: twice the load)
+
+
 @dataclass(frozen=True, slots=True)
 class DampingParams:
-    """Viscous ball damping f^d_i = c_i dr_i/dt.
+    """Ball damping f^d_i: viscous ``c_i dr_i/dt``, plus rolling resistance for elastomer-lined dishes.
 
     Attributes:
         model: ``calibrated`` (eq 5.5: interior bearings 2.5x the exterior value),
             ``theoretical`` (eq 4.14: the quadratic fit evaluated at the bearing's load, 2m inside),
-            ``constant`` (every c_i = ``c_exterior``, interior = ``c_interior``), or ``none``.
-        c_exterior: exterior bearing coefficient for ``constant`` (N s/m).
-        c_interior: interior bearing coefficient for ``constant`` (N s/m).
+            ``constant`` (every c_i = ``c_exterior``, interior = ``c_interior``), ``none``, or
+            ``rolling`` (elastomer-lined dishes, docs/damping.md): the viscous ``c_exterior`` /
+            ``c_interior`` of ``constant`` plus a rate-independent rolling resistance
+            ``mu_i W_i tanh(|v_i|/v_reg) v_i/|v_i|`` against the ball velocity v_i = dr_i/dt, W_i = m g b_i
+            the ball's load and ``mu_i = mu_r (W_i / load_ref)^load_exponent``.
+        c_exterior: exterior bearing coefficient for ``constant`` and ``rolling`` (N s/m).
+        c_interior: interior bearing coefficient for ``constant`` and ``rolling`` (N s/m).
         interior_factor: the 2.5 of eq 5.5.
+        mu_r: rolling-resistance coefficient at the load ``load_ref`` (dimensionless; ``rolling`` only).
+        load_exponent: how mu grows with the ball's load (1/3: Hertzian contact on a viscoelastic layer).
+        load_ref: the load at which mu = mu_r (N).
+        v_reg: regularisation velocity of the rolling resistance (m/s): below it the resistance fades
+            linearly to zero, so the right-hand side stays smooth for the RK4 stepper.
     """
 
     model: str = "calibrated"
     c_exterior: float = 0.0
     c_interior: float = 0.0
     interior_factor: float = 2.5
+    mu_r: float = ROLLING_MU_R
+    load_exponent: float = ROLLING_LOAD_EXPONENT
+    load_ref: float = ROLLING_LOAD_REF
+    v_reg: float = ROLLING_V_REG
     source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -112,6 +135,21 @@ class DampingParams:
             _check(c, name, v, _finite(v) and 0.0 <= v <= 1e6, "must be in [0, 1e6] N s/m", s)
         _check(c, "interior_factor", self.interior_factor,
                _finite(self.interior_factor) and 0.0 <= self.interior_factor <= 100.0, "must be in [0, 100]", s)
+        _check(c, "mu_r", self.mu_r, _finite(self.mu_r) and 0.0 <= self.mu_r <= 0.5, "must be in [0, 0.5]", s)
+        _check(c, "load_exponent", self.load_exponent,
+               _finite(self.load_exponent) and 0.0 <= self.load_exponent <= 2.0, "must be in [0, 2]", s)
+        _check(c, "load_ref", self.load_ref, _finite(self.load_ref) and 1.0 <= self.load_ref <= 1e7,
+               "must be in [1, 1e7] N", s)
+        _check(c, "v_reg", self.v_reg, _finite(self.v_reg) and 1e-5 <= self.v_reg <= 1.0,
+               "must be in [1e-5, 1] m/s", s)
+
+    @classmethod
+    def for_model(cls, model: str) -> DampingParams:
+        """The damping of ``model`` with its documented coefficients (what ``--damping MODEL`` selects):
+        ``rolling`` gets the fitted viscous part of the lined dishes too (``ROLLING_C_EXTERIOR``)."""
+        if model == "rolling":
+            return cls(model=model, c_exterior=ROLLING_C_EXTERIOR, c_interior=2.0 * ROLLING_C_EXTERIOR)
+        return cls(model=model)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,5 +1,9 @@
 """The ``ris-twin calibrate`` command: read a pulse record, fit (s, R, c), write a preset YAML.
 
+``--model rolling`` fits the elastomer-lined dishes' model instead (docs/damping.md): cone slope s,
+rolling-resistance coefficient mu_r and viscous c (R, the load exponent and v_reg from the preset,
+e.g. ``--preset single_damped``).
+
 Record formats: CSV with a header holding ``t`` (s), ``d`` (table displacement, m) and ``u``
 (platform displacement relative to the table, m), optionally ``ag`` (table acceleration, m/s^2;
 used instead of differentiating ``d``); or an MCAP log of the live pipeline (the contract's
@@ -60,6 +64,11 @@ def read_record_csv(path: str | Path) -> FreeResponseRecord:
     if not data["t"]:
         raise CalibrationError("record", str(p), "has a header but no data rows")
     arr = {c: np.asarray(v) for c, v in data.items()}
+    from ris_twin.motion import check_uniform, printed_precision
+
+    cells = [rec[idx["t"]] for rec in rows[1:]]
+    check_uniform(arr["t"], printed=printed_precision(cells), where="column 't'", src=str(p),
+                  row=lambda i: f"line {i + 2}", error=CalibrationError, instead="export it at the DAQ's fixed rate")
     return FreeResponseRecord(arr["t"] - arr["t"][0], arr["d"], arr["u"], arr.get("ag"), str(p))
 
 
@@ -116,12 +125,24 @@ def write_preset(res: CalibrationResult, path: str | Path, name: str, record: st
     p = res.params
     b, d = p.bowl, p.damping
     (s, R, c), (ss, sr, sc) = res.values, res.std
+    if res.model == "rolling":
+        fit = (f"# fit: s = {s:.6g} +- {ss:.2g}, mu_r = {R:.6g} +- {sr:.2g}, c = {c:.6g} +- {sc:.2g} N s/m "
+               f"(1 sigma), residual RMS {res.residual_rms_m * 1e3:.3g} mm (rolling model, docs/damping.md)\n")
+        damping = (f"damping: {{model: rolling, mu_r: {d.mu_r!r}, load_exponent: {d.load_exponent!r}, "
+                   f"load_ref: {d.load_ref!r}, v_reg: {d.v_reg!r}, c_exterior: {d.c_exterior!r}, "
+                   f"c_interior: {d.c_interior!r}}}\n")
+        what = "(s, mu_r, c), rolling model"
+    else:
+        fit = (f"# fit: s = {s:.6g} +- {ss:.2g}, R = {R:.6g} +- {sr:.2g} m, c = {c:.6g} +- {sc:.2g} N s/m "
+               f"(1 sigma), residual RMS {res.residual_rms_m * 1e3:.3g} mm, R identified: {res.r_identified}\n")
+        damping = (f"damping: {{model: constant, c_exterior: {d.c_exterior!r}, c_interior: {d.c_interior!r}, "
+                   f"interior_factor: {d.interior_factor!r}}}\n")
+        what = "(s, R, c)"
     text = (
         f"# Calibrated from the free response {record} by ris-twin calibrate (thesis Ch. 5.4).\n"
-        f"# fit: s = {s:.6g} +- {ss:.2g}, R = {R:.6g} +- {sr:.2g} m, c = {c:.6g} +- {sc:.2g} N s/m "
-        f"(1 sigma), residual RMS {res.residual_rms_m * 1e3:.3g} mm, R identified: {res.r_identified}\n"
-        f"name: {name}\n"
-        f"description: calibrated free-response fit (s, R, c) from {Path(record).name}\n"
+        + fit
+        + f"name: {name}\n"
+        f"description: calibrated free-response fit {what} from {Path(record).name}\n"
         f"n_cabinets: {p.n_cabinets}\n"
         f"cabinet_mass: {p.cabinet_mass!r}\n"
         f"cabinet_width: {p.cabinet_width!r}\n"
@@ -132,8 +153,7 @@ def write_preset(res: CalibrationResult, path: str | Path, name: str, record: st
         f"bearing_spacing: {p.bearing_spacing!r}\n"
         f"bowl: {{radius: {b.radius!r}, r_star: {b.r_star!r}, slope: {b.slope!r}, r_max: {b.r_max!r}, "
         f"lip_slope: {b.lip_slope!r}}}\n"
-        f"damping: {{model: constant, c_exterior: {d.c_exterior!r}, c_interior: {d.c_interior!r}, "
-        f"interior_factor: {d.interior_factor!r}}}\n"
+        + damping
     )
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -148,7 +168,10 @@ def add_calibrate_arguments(parser: argparse.ArgumentParser) -> argparse.Argumen
     a("--preset", default="single", help="platform preset the fit starts from (default single)")
     a("--direction", default=None,
       help="pulse direction: front-to-back, side-to-side or degrees (default: the bag's, else front-to-back)")
-    a("--x0", default=None, help="start values s,R,c (default: from the preset)")
+    a("--x0", default=None, help="start values s,R,c (s,mu_r,c with --model rolling; default: from the preset)")
+    a("--model", choices=["viscous", "rolling"], default="viscous",
+      help="damping model fitted: viscous (thesis eq 5.5 form: s, R, c) or rolling (elastomer-lined dishes: "
+           "s, mu_r, c; docs/damping.md)")
     a("--cutoff-hz", type=limits.CUTOFF_HZ, default=20.0,
       help="low-pass before differentiating d, in (0, 10000] Hz (default 20 Hz)")
     a("--name", default="calibrated", help="preset name written into the YAML")
@@ -174,13 +197,20 @@ def run_calibrate_cli(args: argparse.Namespace) -> int:
                 x0 = ()
             if len(x0) != 3:
                 raise CalibrationError("--x0", args.x0, "must be three numbers s,R,c")
-        res = calibrate(rec, base, direction_deg=deg, x0=x0, cutoff_hz=args.cutoff_hz)  # type: ignore[arg-type]
+        res = calibrate(rec, base, direction_deg=deg, x0=x0, cutoff_hz=args.cutoff_hz,  # type: ignore[arg-type]
+                        model=getattr(args, "model", "viscous"))
         out = write_preset(res, args.out, args.name, args.record)
     except RisTwinError as exc:
         print(f"ris-twin calibrate: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
     (s, R, c), (ss, sr, sc) = res.values, res.std
     print(f"slope s     = {s:.6g} +- {ss:.2g}")  # noqa: T201
+    if res.model == "rolling":
+        print(f"rolling mu_r = {R:.6g} +- {sr:.2g} (load exponent {res.params.damping.load_exponent:g})")  # noqa: T201
+        print(f"damping c   = {c:.6g} +- {sc:.2g} N s/m (interior x 2)")  # noqa: T201
+        print(f"residual RMS = {res.residual_rms_m * 1e3:.4g} mm over {res.n_samples} samples, "  # noqa: T201
+              f"{res.nfev} model runs -> {out}")
+        return 0
     print(f"radius R    = {R:.6g} +- {sr:.2g} m" + ("" if res.r_identified else  # noqa: T201
           "   (NOT identified: the record never settles inside the spherical region)"))
     print(f"damping c   = {c:.6g} +- {sc:.2g} N s/m (interior x {res.params.damping.interior_factor:g})")  # noqa: T201

@@ -32,6 +32,9 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     a("--dt", type=limits.SWEEP_DT, default=SWEEP_DT,
       help="integration step in s, in (0, 0.05] (default 0.002, see docs/study.md)")
     a("--out", required=True, help="results folder")
+    a("--preset", default=None, help="platform the grid varies (bowl, damping, mass; default single)")
+    a("--damping", choices=["calibrated", "theoretical", "none", "rolling"], default=None,
+      help="ball damping model, as simulate's --damping (default: the preset's)")
     return parser
 
 
@@ -54,6 +57,16 @@ def _scales(text: str) -> str:
     return text
 
 
+def _base_platform(preset: str | None, damping: str | None):  # type: ignore[no-untyped-def]
+    """The platform of ``--preset`` with ``--damping`` (None: the thesis' default platform)."""
+    from ris_twin.model import DampingParams, load_preset
+
+    if preset is None and damping is None:
+        return None
+    base = load_preset(preset or "single")
+    return base.replace(damping=DampingParams.for_model(damping)) if damping else base
+
+
 def run_sweep_cli(args: argparse.Namespace) -> int:
     """Run ``ris-twin sweep``; returns the exit status (0 ok, 2 bad input)."""
     from tqdm import tqdm
@@ -71,6 +84,7 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
 
             raise StudyError("--workers", args.workers, "must be >= 1")
         motions = load_motions(args.motion)
+        base = _base_platform(getattr(args, "preset", None), getattr(args, "damping", None))
         total = len(motions) * len(scales) * len(cabinets) * len(eccs) * len(directions)
         with tqdm(total=total, unit="trial", desc="sweep", disable=None, file=sys.stderr) as bar:
             def progress(done: int, _total: int) -> None:
@@ -78,7 +92,7 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
                 bar.refresh()
 
             res = run_sweep(motions, scales, cabinets, eccs, directions, args.out, dt=args.dt,
-                            scheduler=args.scheduler, workers=args.workers, progress=progress)
+                            scheduler=args.scheduler, workers=args.workers, progress=progress, base=base)
     except RisTwinError as exc:
         print(f"ris-twin sweep: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
