@@ -121,7 +121,7 @@ topics:
     qos: state
     rate_hz: 50
     frame: table
-    description: Cabinet total accelerations (eq 5.6) a_jx, a_jy and |a_j| in g as named values.
+    description: Cabinet total accelerations (eq 5.6, at each cabinet's centroid) a_jx, a_jy and |a_j| in g as named values.
   measured_pose:
     name: /ris/measured/pose
     type: geometry_msgs/msg/PoseStamped

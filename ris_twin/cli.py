@@ -7,14 +7,23 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 from ris_twin import limits
-from ris_twin.errors import RisTwinError
+from ris_twin.errors import RisTwinError, RisTwinWarning
 
-__all__ = ["main", "add_model_arguments", "motion_from_args", "params_from_args", "platform_options"]
+__all__ = [
+    "add_force_argument",
+    "add_model_arguments",
+    "main",
+    "motion_from_args",
+    "params_from_args",
+    "platform_options",
+    "refuse_pga",
+]
 
 _START = time.perf_counter()
 
@@ -34,8 +43,9 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ecc-x", type=float, help="mass eccentricity e_x along X_t [m]")
     g.add_argument("--ecc-y", type=float, help="mass eccentricity e_y along Y_t [m]")
     g.add_argument("--mass", type=limits.MASS, help="cabinet mass m [kg] in [1, 1e5] (default 720)")
-    g.add_argument("--damping", choices=["calibrated", "theoretical", "none"],
-                   help="ball damping: eq 5.5 (calibrated), eq 4.14 (theoretical), none")
+    g.add_argument("--damping", choices=["calibrated", "theoretical", "none", "rolling"],
+                   help="ball damping: eq 5.5 (calibrated), eq 4.14 (theoretical), none, rolling (elastomer-lined "
+                        "dishes, docs/damping.md; the lined dish's bowl too: --preset single_damped)")
     m = p.add_argument_group("ground motion")
     m.add_argument("--motion", default="verteq2",
                    help="pulse[:disp=0.15,vel=0.75] | verteq2 | file:PATH.AT2|.csv (default verteq2)")
@@ -44,6 +54,24 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
                    help="front-to-back (0 deg, along Y_t) | side-to-side (90 deg, along X_t) | DEG")
     m.add_argument("--duration", type=limits.DURATION,
                    help="simulated time [s] in (0, 1e5] (default: the record's length)")
+    add_force_argument(m)
+
+
+def add_force_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--force``: run a scaled PGA above limits.MAX_PGA_G (simulate, live, sweep)."""
+    p.add_argument("--force", action="store_true",
+                   help=f"run even when the scaled PGA exceeds {limits.MAX_PGA_G:g} g (beyond any shake table)")
+
+
+def refuse_pga(args: argparse.Namespace, motion, option: str = "--scale",  # type: ignore[no-untyped-def]
+               scales: Sequence[float] | None = None) -> bool:
+    """Print the one-line refusal of a scaled PGA above limits.MAX_PGA_G without --force; True if refused."""
+    for scale in (args.scale,) if scales is None else scales:
+        why = limits.check_pga(motion.pga_g, scale, force=args.force, option=option, motion=motion.name)
+        if why:
+            print(f"ris-twin {args.command}: error: {why}", file=sys.stderr)
+            return True
+    return False
 
 
 def params_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
@@ -61,7 +89,7 @@ def params_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     if args.mass is not None:
         changes["cabinet_mass"] = args.mass
     if args.damping is not None:
-        changes["damping"] = DampingParams(model=args.damping)
+        changes["damping"] = DampingParams.for_model(args.damping)
     return params.replace(**changes) if changes else params
 
 
@@ -101,6 +129,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     motion, direction = motion_from_args(args)
+    if refuse_pga(args, motion):
+        return 2
     res = simulation.run(params, motion, direction_deg=direction, scale_percent=args.scale, solver=args.solver,
                          dt=args.dt, duration=args.duration)
     out: dict[str, str] = {}
@@ -142,7 +172,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if code != 0 or not bag.is_file():
         print(f"demo: the live run failed (exit {code})", file=sys.stderr)
         return code or 1
-    from ris_twin.viz import add_analyze_arguments, add_view_arguments, run_analyze_cli, run_view_cli
+    from ris_twin.viz import (
+        add_analyze_arguments,
+        add_view_arguments,
+        run_analyze_cli,
+        run_view_cli,
+    )
 
     rrd, report = bag.with_suffix(".rrd"), out / "report"
     print("\nRerun recording of the log:", flush=True)
@@ -232,6 +267,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         if command == name:
             add, run = _lazy(name)
             add(p)
+            if name == "sweep":
+                add_force_argument(p)
+                run = _sweep_pga_first(run)
             p.set_defaults(func=run)
 
     b = sub.add_parser("bag", help="MCAP log tools: info, recover")
@@ -251,11 +289,43 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def _sweep_pga_first(run):  # type: ignore[no-untyped-def]
+    """``sweep``'s entry point behind the scaled-PGA refusal of simulate and live (every motion at its
+    largest scale); a spec that does not parse is left to the sweep to report."""
+
+    def checked(args: argparse.Namespace) -> int:
+        from ris_twin.study import load_motions, parse_scales
+
+        try:
+            scales, motions = parse_scales(args.scales), load_motions(args.motion)
+        except RisTwinError:
+            return int(run(args))
+        if any(refuse_pga(args, m, "--scales", [max(scales)]) for m in motions):
+            return 2
+        return int(run(args))
+
+    return checked
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):  # type: ignore[no-untyped-def]
+    """ris_twin's warnings as ``ris-twin COMMAND: warning: ...`` (one line); others as Python shows them."""
+    if issubclass(category, RisTwinWarning):
+        print(f"ris-twin {_COMMAND[0]}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    else:
+        _PY_SHOW(message, category, filename, lineno, file, line)
+
+
+_COMMAND = ["?"]
+_PY_SHOW = warnings.showwarning
+
+
 def cmd_live(args: argparse.Namespace) -> int:
     from ris_twin.nodes.live import run_live
 
     params = params_from_args(args)
-    _motion, direction = motion_from_args(args)  # a bad record fails here, before any node starts
+    motion, direction = motion_from_args(args)  # a bad record fails here, before any node starts
+    if refuse_pga(args, motion):
+        return 2
     # the spec as the user gave it (not the loaded record): test_info names it (see _node_params)
     return int(run_live(args, params=params, motion=args.motion, direction_deg=direction, scale_percent=args.scale,
                         duration=args.duration))
@@ -266,6 +336,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command)
     args = parser.parse_args(argv)
+    _COMMAND[0] = args.command
+    warnings.showwarning = _show_warning
     if args.command == "live":
         why = limits.check_block(args.block_ms, args.sample_rate)
         if why:

@@ -63,11 +63,18 @@ def _num(x: float | None) -> float | None:
 
 
 def summary_dict(res: RunResult, *, solver: str, wall_time_s: float) -> dict[str, Any]:
-    """The SUMMARY.json of the simulate contract (SI; ``*_g`` in g)."""
+    """The SUMMARY.json of the simulate contract (SI; ``*_g`` in g).
+
+    ``a_max_g`` / ``a_max_per_cabinet_g`` are eq 5.6-5.7 at the cabinet centroids (the thesis'
+    a_max, ``accel_point``), ``a_max_cg_g`` / ``a_max_per_cabinet_cg_g`` at the mass centres
+    (centroid + e); see ``ris_twin.model.response``.
+    """
     r = res.response
     p = res.params
     return {
         "a_max_g": r.a_max_g,
+        "a_max_cg_g": r.a_max_cg_g,
+        "accel_point": "centroid",
         "d_max_m": r.d_max_m,
         "theta_max_rad": r.theta_max_rad,
         "impact": r.impact,
@@ -92,6 +99,7 @@ def summary_dict(res: RunResult, *, solver: str, wall_time_s: float) -> dict[str
         "dt_s": float(res.trajectory.t[1] - res.trajectory.t[0]),
         "solver": solver,
         "a_max_per_cabinet_g": list(r.a_max_per_cabinet_g),
+        "a_max_per_cabinet_cg_g": list(r.a_max_per_cabinet_cg_g),
         "d_max_per_bearing_m": list(r.d_max_per_bearing_m),
         "r_max_per_bearing_m": list(r.r_max_per_bearing_m),
         "q_max_per_bearing_m": list(r.q_max_per_bearing_m),
@@ -106,7 +114,7 @@ def write_summary(path: str | Path, summary: dict[str, Any]) -> None:
 
 
 def trajectory_columns(p: PlatformParams) -> list[str]:
-    """TRAJ.csv header: t, the eq 5.2 states by name, a_max_g_so_far."""
+    """TRAJ.csv header: t, the eq 5.2 states by name, a_max_g_so_far (eq 5.7 so far, at the cabinet centroids)."""
     cols = ["t", "u_x", "u_y", "theta", "du_x", "du_y", "dtheta"]
     cols += [f"r_{i}{a}" for i in range(1, p.n_bearings + 1) for a in "xy"]
     return cols + ["a_max_g_so_far"]

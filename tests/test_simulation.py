@@ -38,8 +38,11 @@ def test_realtime_stepper_agrees_with_reference_on_the_50_percent_record(preset,
 def test_summary_has_the_contract_fields():
     res = simulation.run(load_preset("single"), load_motion("pulse"), direction_deg=90.0, duration=8.0)
     s = simulation.summary_dict(res, solver="realtime", wall_time_s=0.1)
-    for key in ("a_max_g", "d_max_m", "theta_max_rad", "impact", "impact_time_s", "period_s", "damping_ratio",
-                "n_cabinets", "solver", "wall_time_s"):
+    for key in ("a_max_g", "a_max_cg_g", "d_max_m", "theta_max_rad", "impact", "impact_time_s", "period_s",
+                "damping_ratio", "n_cabinets", "solver", "wall_time_s"):
         assert key in s
+    # eq 5.6-5.7 at the centroid (the thesis' a_max), the mass-centre value beside it
+    assert s["accel_point"] == "centroid" and s["a_max_g"] == res.response.a_max_g == max(s["a_max_per_cabinet_g"])
+    assert s["a_max_cg_g"] == res.response.a_max_cg_g == max(s["a_max_per_cabinet_cg_g"])
     assert s["n_cabinets"] == 1 and s["impact"] is False and s["impact_time_s"] is None
     assert s["impact_bowl"] is None and len(s["q_max_per_bearing_m"]) == len(s["r_max_per_bearing_m"]) == 4

@@ -15,6 +15,7 @@ twin:
     margin_fraction: 0.8    # displacement-margin warning at this fraction of the capacity  [0.01, 1]
     capacity_m: 0.18    # displacement capacity d_max (m), 2 r_max  [0.001, 10]
     accel_levels_g: [0.25, 0.3, 0.33]    # cabinet acceleration levels (g): operational, allowable, impact
+    accel_point: "centroid"    # where the acceleration alarm evaluates eq 5.6 on each cabinet: centroid (the thesis' a_max) or mass_centre (centroid + e); the block's a_jx, a_jy stay at the centroid
     hysteresis: 0.05    # relative hysteresis for clearing an alarm  [0, 0.99]
     clear_after_s: 0.5    # an alarm clears after staying below for this long (s)  [0, 3600]
     measured_spike_g: 0.6    # measured platform acceleration spike = impact (g)  [0.01, 1000]

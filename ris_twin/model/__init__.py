@@ -11,7 +11,8 @@ from ris_twin.model.geometry import (bearing_positions, bearing_weights, cabinet
                                      interpolation_weights, moment_of_inertia)
 from ris_twin.model.integrators import SOLVERS, RealTimeStepper, Trajectory, simulate
 from ris_twin.model.params import BowlParams, DampingParams, PlatformParams, load_preset, preset_names
-from ris_twin.model.response import FreeResponse, Response, cabinet_accelerations, free_response, response
+from ris_twin.model.response import (ACCEL_POINTS, FreeResponse, Response, accel_point_positions, cabinet_accelerations,
+                                     free_response, response)
 
 __all__ = [
     "BatchCase", "run_batch", "BOWLS", "LipOffsets", "ModelArrays", "bearing_kinematics", "energy", "lip_offsets",
@@ -19,5 +20,5 @@ __all__ = [
     "Excitation", "bearing_positions", "bearing_weights", "cabinet_centres", "damping_coefficients",
     "interpolation_weights", "moment_of_inertia", "SOLVERS", "RealTimeStepper", "Trajectory", "simulate",
     "BowlParams", "DampingParams", "PlatformParams", "load_preset", "preset_names", "FreeResponse", "Response",
-    "cabinet_accelerations", "free_response", "response",
+    "ACCEL_POINTS", "accel_point_positions", "cabinet_accelerations", "free_response", "response",
 ]

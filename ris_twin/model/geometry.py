@@ -3,7 +3,8 @@
 Numbering (thesis Fig. 4.2, eq 4.6): planks k = 1..N+1 stand at ``x_k = (k - 1 - N/2) l_x`` on the
 X_t axis, symmetric about the top-frame centroid O. Plank k carries bearing 2k-1 at y = -l_y/2 and
 bearing 2k at y = +l_y/2. Cabinet j stands on planks j and j+1, centred at
-``((x_j + x_{j+1})/2, 0)``; its mass centre is offset by e = (e_x, e_y).
+``((x_j + x_{j+1})/2, 0)`` (its centroid, where eq 5.6 evaluates the cabinet's total acceleration);
+its mass centre is offset by e = (e_x, e_y).
 
 Eq 4.6 is bilinear interpolation of the four bearing heights at the mass centre: with
 ``eps = (e_x/l_x, e_y/l_y)``, ``a_1 = (1-2 eps_x)(1-2 eps_y)/4`` belongs to the corner
@@ -25,6 +26,7 @@ __all__ = [
     "bearing_weights",
     "moment_of_inertia",
     "damping_coefficients",
+    "rolling_resistance",
     "is_interior",
     "bearing_cabinets",
 ]
@@ -47,8 +49,10 @@ def cabinet_centres(p: PlatformParams, *, mass_centre: bool = True) -> NDArray[n
     """Top-frame coordinates of each cabinet (m), shape (N, 2).
 
     Args:
-        mass_centre: if True (default) the cabinet's centre of mass (geometric centre + e), the point
-            whose total acceleration eq 5.6 reports; else the geometric centre.
+        mass_centre: if True (default) the cabinet's centre of mass G_j (geometric centre + e), the
+            point of eq 4.6's interpolation and eq 5.3's parallel axis; else the cabinet's centroid
+            (geometric centre), the xi_j at which eq 5.6 evaluates the total acceleration
+            (``response.accel_point_positions``: the thesis' a_max is at the centroid).
     """
     xs = plank_positions(p)
     centres = np.column_stack([(xs[:-1] + xs[1:]) / 2.0, np.zeros(p.n_cabinets)])
@@ -109,14 +113,30 @@ def damping_coefficients(p: PlatformParams) -> NDArray[np.float64]:
     """c_i per bearing (N s/m), shape (n,).
 
     ``calibrated`` is eq 5.5 (exterior c(m), interior 2.5 c(m)); ``theoretical`` eq 4.14 (exterior
-    c(m), interior c(2m)); ``constant`` the given exterior/interior values; ``none`` zeros.
+    c(m), interior c(2m)); ``constant`` and ``rolling`` the given exterior/interior values (the
+    viscous part of the rolling model, see :func:`rolling_resistance`); ``none`` zeros.
     """
     d, m = p.damping, p.cabinet_mass
     interior = is_interior(p)
     if d.model == "none":
         return np.zeros(p.n_bearings)
-    if d.model == "constant":
+    if d.model in ("constant", "rolling"):
         return np.where(interior, d.c_interior, d.c_exterior).astype(np.float64)
     if d.model == "theoretical":
         return np.where(interior, _c_quadratic(2.0 * m), _c_quadratic(m))
     return np.where(interior, d.interior_factor * _c_quadratic(m), _c_quadratic(m))
+
+
+def rolling_resistance(p: PlatformParams) -> NDArray[np.float64]:
+    """Rolling-resistance force amplitude of each ball, ``mu_i W_i`` (N), shape (n,).
+
+    Zero unless the damping model is ``rolling`` (elastomer-lined dishes, docs/damping.md). Each ball's
+    load is ``W_i = m g b_i`` (eq 4.8) and its coefficient ``mu_i = mu_r (W_i / load_ref)^load_exponent``:
+    rolling resistance proportional to the load with a coefficient that grows as the contact patch
+    does (exponent 1/3 for a Hertzian contact on a viscoelastic layer).
+    """
+    d = p.damping
+    if d.model != "rolling" or d.mu_r == 0.0:
+        return np.zeros(p.n_bearings)
+    w = p.cabinet_mass * p.gravity * bearing_weights(p)
+    return d.mu_r * np.power(np.maximum(w, 0.0) / d.load_ref, d.load_exponent) * w

@@ -1,11 +1,23 @@
 """Response quantities of thesis Ch. 5.5 and the free-response characterisation of Ch. 3.2.
 
-* eq 5.6: cabinet total acceleration ``a_j = u_g'' + u'' + theta'' R' c_j + theta'^2 R'' c_j`` at each
-  cabinet's centre of mass c_j (top-frame coordinates; ``R' = D R``, ``R'' = -R``). The thesis
-  writes "centroid"; we take the mass centre (geometric centre + e), the point whose acceleration
-  loads the equipment, and note that for N = 1 the geometric centre is O itself where the
-  rotational terms would vanish.
-* eq 5.7: ``a_max = max_j max_t |a_j(t)|`` (reported in g as ``a_max_g``).
+* eq 5.6: cabinet total acceleration ``a_j = u_g'' + u'' + theta'' R' xi_j + theta'^2 R'' xi_j``
+  (top-frame coordinates; ``R' = D R``, ``R'' = -R``) at the point ``xi_j`` of each cabinet named by
+  ``point`` (:data:`ACCEL_POINTS`):
+
+  - ``centroid`` (the default): the thesis' definition, "the total acceleration at the centroid of
+    each cabinet ... where xi_j is the X_t-Y_t position of the j th cabinet's centroid" (Ch. 5.5.2),
+    i.e. the cabinet's geometric centre on its two planks, ``((x_j + x_{j+1})/2, 0)``. The thesis
+    keeps the centroid and the centre of mass G (e_y = 122 mm forward of it, Ch. 5.3) apart, and
+    states its performance criteria (0.25/0.30/0.33 g) and Figs 5.7-5.11 with this a_max, so
+    ``a_max_g`` is computed here. For N = 1 the centroid is O itself: a_1 = u_g'' + u''.
+  - ``mass_centre``: the centre of mass G_j = centroid + e, the point whose acceleration loads
+    the equipment's own mass. Reported beside it as ``a_max_cg_g`` / ``a_max_per_cabinet_cg_g``;
+    it was this package's a_max before issue 12 (4-5 % lower side-to-side on a single cabinet
+    before impact: 0.1050 against 0.1103 g on the VERTEQ-II-like record at 50 %).
+
+  Front-to-back (no rotation) both points give the same value.
+* eq 5.7: ``a_max = max_j max_t |a_j(t)|`` (reported in g as ``a_max_g`` at the centroid,
+  ``a_max_cg_g`` at the mass centre).
 * eq 5.8: ``d_max = max_i max_t |p_i(t)|``.
 * impact: the first sample where a ball is past the lip of either of its bowls,
   ``max(|r_i|, |q_i|) > r_max`` (lower bowl: r_i; upper bowl: q_i = p_i - r_i; see
@@ -21,9 +33,12 @@ from numpy.typing import NDArray
 
 from ris_twin.model import geometry
 from ris_twin.model.dynamics import LipOffsets, bearing_kinematics
+from ris_twin.model.errors import ParameterError
 from ris_twin.model.params import PlatformParams
 
 __all__ = [
+    "ACCEL_POINTS",
+    "accel_point_positions",
     "cabinet_accelerations",
     "Response",
     "response",
@@ -33,14 +48,31 @@ __all__ = [
 ]
 
 
+ACCEL_POINTS = ("centroid", "mass_centre")
+"""Where eq 5.6 is evaluated on each cabinet: its centroid (the thesis' a_max, the default) or its
+centre of mass (centroid + e)."""
+
+
+def accel_point_positions(p: PlatformParams, point: str = "centroid") -> NDArray[np.float64]:
+    """xi_j of eq 5.6, the top-frame coordinates (m) of each cabinet's ``point``, shape (N, 2).
+
+    Raises:
+        ParameterError: ``point`` is not one of :data:`ACCEL_POINTS`.
+    """
+    if point not in ACCEL_POINTS:
+        raise ParameterError("accel_point", point, f"must be one of {', '.join(ACCEL_POINTS)}")
+    return geometry.cabinet_centres(p, mass_centre=point == "mass_centre")
+
+
 def cabinet_accelerations(p: PlatformParams, states: NDArray[np.float64], acc: NDArray[np.float64],
-                          ag: NDArray[np.float64]) -> NDArray[np.float64]:
+                          ag: NDArray[np.float64], *, point: str = "centroid") -> NDArray[np.float64]:
     """Eq 5.6 for every cabinet: total acceleration (m/s^2) in table axes, shape (k, N, 2).
 
     Args:
         states: (k, ns); acc: (k, 3) [u_x'', u_y'', theta'']; ag: (k, 2) table acceleration.
+        point: ``centroid`` (eq 5.6 as the thesis defines it, default) or ``mass_centre``.
     """
-    cj = geometry.cabinet_centres(p, mass_centre=True)
+    cj = accel_point_positions(p, point)
     th, dth, ddth = states[:, 2], states[:, 5], acc[:, 2]
     c, s = np.cos(th)[:, None], np.sin(th)[:, None]
     rcx = c * cj[None, :, 0] - s * cj[None, :, 1]
@@ -55,30 +87,36 @@ def cabinet_accelerations(p: PlatformParams, states: NDArray[np.float64], acc: N
 class Response:
     """Peak responses of one run (SI; ``*_g`` in g)."""
 
-    a_max_g: float
+    a_max_g: float                  # eq 5.7 at the cabinet centroids (the thesis' a_max)
     d_max_m: float
     theta_max_rad: float
     impact: bool
     impact_time_s: float | None
     impact_bearing: int | None      # 1-based, thesis numbering
     impact_cabinet: int | None      # 1-based: the last of the cabinets the bearing carries (min(k, N), plank k)
-    a_max_per_cabinet_g: tuple[float, ...]
+    a_max_per_cabinet_g: tuple[float, ...]   # at each cabinet's centroid
     d_max_per_bearing_m: tuple[float, ...]
     r_max_per_bearing_m: tuple[float, ...]   # max_t |r_i| (lower bowl)
-    a_max_g_so_far: NDArray[np.float64]   # (k,) running max over cabinets and time
+    a_max_g_so_far: NDArray[np.float64]   # (k,) running max over cabinets and time, at the centroids
     impact_bowl: str | None = None          # "lower" (|r_i| > r_max) or "upper" (|q_i| > r_max), dynamics.BOWLS
     q_max_per_bearing_m: tuple[float, ...] = ()   # max_t |q_i| (upper bowl)
+    a_max_cg_g: float = float("nan")        # eq 5.7 at the cabinets' mass centres (centroid + e)
+    a_max_per_cabinet_cg_g: tuple[float, ...] = ()   # at each cabinet's mass centre
 
 
 def response(p: PlatformParams, t: NDArray[np.float64], states: NDArray[np.float64],
              acc: NDArray[np.float64], ag: NDArray[np.float64]) -> Response:
     """Eqs 5.6-5.8, peak rotation and the first impact along a trajectory.
 
+    ``a_max_g`` (and per cabinet, and the running max) is eq 5.6-5.7 at the cabinet centroids,
+    ``a_max_cg_g`` (and per cabinet) at the mass centres (see the module docstring).
+
     The impact is the first sample where a ball is past the lip of its lower or upper bowl
     (``dynamics.LipOffsets``: max(|r_i|, |q_i|) > r_max); its bearing is the one furthest past
     the lip at that sample, ``impact_bowl`` the bowl whose lip it passed.
     """
-    a = np.linalg.norm(cabinet_accelerations(p, states, acc, ag), axis=2)  # (k, N)
+    a = np.linalg.norm(cabinet_accelerations(p, states, acc, ag), axis=2)  # (k, N), centroids
+    a_cg = np.linalg.norm(cabinet_accelerations(p, states, acc, ag, point="mass_centre"), axis=2)
     xi = geometry.bearing_positions(p)
     pvec, q, r = bearing_kinematics(states, xi)
     d = np.linalg.norm(pvec, axis=2)
@@ -111,6 +149,8 @@ def response(p: PlatformParams, t: NDArray[np.float64], states: NDArray[np.float
         a_max_g_so_far=np.maximum.accumulate(amax_t) / g,
         impact_bowl=impact_bowl,
         q_max_per_bearing_m=tuple(float(x) for x in lip.q.max(axis=0)),
+        a_max_cg_g=float(a_cg.max() / g),
+        a_max_per_cabinet_cg_g=tuple(float(x) for x in a_cg.max(axis=0) / g),
     )
 
 
@@ -156,13 +196,17 @@ def _half_cycle_extrema(u: NDArray[np.float64], band: float) -> list[int]:
 
 
 def free_response(t: NDArray[np.float64], u: NDArray[np.float64], t_start: float,
-                  band_fraction: float = 0.05) -> FreeResponse:
+                  band_fraction: float = 0.05, cycles: float = 1.0) -> FreeResponse:
     """Period and damping ratio of the first full cycle after ``t_start`` (eqs 3.1-3.2, n = 1).
 
     The free response is split into half cycles at its zero crossings; the first complete half
     cycle's extremum u1 (either sign) and the extremum two half cycles later u2 (same sign, one
     cycle on) give ``T = t2 - t1`` and ``delta = ln(u1/u2)``. Oscillations smaller than
     ``band_fraction`` of the largest excursion are ignored. Nones when no full cycle follows.
+
+    ``cycles = 0.5`` is the thesis' rule for the damped dishes (Table 3.1, "first half cycle,
+    n = 0.5"): u2 is the next extremum (opposite sign), ``T = 2 (t2 - t1)`` and
+    ``delta = ln|u1/u2| / 0.5``.
     """
     none = FreeResponse(None, None, None, None)
     sel = t >= t_start
@@ -175,8 +219,11 @@ def free_response(t: NDArray[np.float64], u: NDArray[np.float64], t_start: float
     ext = _half_cycle_extrema(uu, band_fraction * amp)
     # the first half cycle may have started before t_start: use complete ones only
     ext = ext[1:] if ext and ext[0] == 0 else ext
-    if len(ext) < 3:
+    if cycles not in (0.5, 1.0):
+        raise ValueError(f"free_response: cycles = {cycles!r} must be 0.5 or 1")
+    half = round(2 * cycles)
+    if len(ext) < half + 1:
         return none
-    i1, i2 = ext[0], ext[2]
-    zeta = log_decrement_damping(uu[i1], uu[i2])
-    return FreeResponse(float(tt[i2] - tt[i1]), zeta, float(tt[i1]), float(tt[i2]))
+    i1, i2 = ext[0], ext[half]
+    zeta = log_decrement_damping(uu[i1], uu[i2], n=cycles)
+    return FreeResponse(float((tt[i2] - tt[i1]) / cycles), zeta, float(tt[i1]), float(tt[i2]))

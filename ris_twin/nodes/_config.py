@@ -76,6 +76,9 @@ TWIN_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("capacity_m", 0.18, "displacement capacity d_max (m), 2 r_max", 0.001, 10.0),
     ParamSpec("accel_levels_g", [0.25, 0.30, 0.33], "cabinet acceleration levels (g): operational, "
               "allowable, impact"),
+    ParamSpec("accel_point", "centroid", "where the acceleration alarm evaluates eq 5.6 on each cabinet: centroid "
+              "(the thesis' a_max) or mass_centre (centroid + e); the block's a_jx, a_jy stay at the centroid",
+              read_only=True),
     ParamSpec("hysteresis", 0.05, "relative hysteresis for clearing an alarm", 0.0, 0.99),
     ParamSpec("clear_after_s", 0.5, "an alarm clears after staying below for this long (s)", 0.0, 3600.0),
     ParamSpec("measured_spike_g", 0.6, "measured platform acceleration spike = impact (g)", 0.01, 1000.0),
@@ -216,6 +219,7 @@ class TwinNodeConfig(_Common):
     margin_fraction: float
     capacity_m: float
     accel_levels_g: tuple[float, ...]
+    accel_point: str
     hysteresis: float
     clear_after_s: float
     measured_spike_g: float
@@ -284,9 +288,13 @@ class TwinNodeConfig(_Common):
         return DriveSpec(self.drive, self.drive_scale_percent, self.drive_direction, self.drive_offset_s)
 
     def alarm_config(self) -> Any:
-        """The engine's AlarmConfig (validated there)."""
+        """The engine's AlarmConfig (validated there; a bad ``accel_point`` names the parameter)."""
+        from ris_twin.model import ACCEL_POINTS
         from ris_twin.twin import AlarmConfig
 
+        if self.accel_point not in ACCEL_POINTS:
+            raise NodeConfigError("accel_point", self.accel_point, f"must be one of {', '.join(ACCEL_POINTS)}")
         return AlarmConfig(margin_fraction=self.margin_fraction, capacity_m=self.capacity_m,
-                           accel_levels_g=tuple(self.accel_levels_g), hysteresis=self.hysteresis,
-                           clear_after_s=self.clear_after_s, measured_spike_g=self.measured_spike_g)
+                           accel_levels_g=tuple(self.accel_levels_g), accel_point=self.accel_point,
+                           hysteresis=self.hysteresis, clear_after_s=self.clear_after_s,
+                           measured_spike_g=self.measured_spike_g)

@@ -1,7 +1,9 @@
 """Figures of the sweep: peak responses vs scaling (thesis Figs 5.7-5.10) and Fig 5.11 curves.
 
 Markers follow the thesis' colour code: red = impact (d_max >= 18 cm or a ball past the lip of its
-lower or upper bowl), yellow = a_max > 0.3 g, white = operational.
+lower or upper bowl), yellow = a_max > 0.3 g, white = operational. a_max is eq 5.6-5.7 at the
+cabinet centroids, as the thesis plots it (``a_max_g``; the mass-centre value ``a_max_cg_g`` is in
+the results, not plotted).
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ def peak_figure(df: pd.DataFrame, ecc: float, direction: float, path: Path, titl
     plt = _plt()
     sel = df[(df["ecc_m"] == ecc) & (df["direction_deg"] == direction)]
     fig, axes = plt.subplots(3, 1, figsize=(6.5, 9.0), sharex=True)
-    cols = [("d_max_m", 100.0, "peak bearing displacement (cm)"), ("a_max_g", 1.0, "peak cabinet acceleration (g)"),
+    cols = [("d_max_m", 100.0, "peak bearing displacement (cm)"), ("a_max_g", 1.0, "peak cabinet acceleration at centroid (g)"),
             ("theta_max_rad", 180.0 / math.pi, "peak rotation (deg)")]
     for k, (n, g) in enumerate(sel.groupby("n_cabinets")):
         g = g.sort_values("scale")

@@ -27,10 +27,12 @@ __all__ = ["RESULT_COLUMNS", "run_chunk", "run_trials", "parse_scheduler", "tria
 log = logging.getLogger(__name__)
 
 RESULT_COLUMNS = ["trial_id", "motion", "scale", "n_cabinets", "ecc_m", "direction_deg", "dt",
-                  "a_max_g", "d_max_m", "theta_max_rad", "impact", "impact_time_s", "impact_bearing",
+                  "a_max_g", "a_max_cg_g", "d_max_m", "theta_max_rad", "impact", "impact_time_s", "impact_bearing",
                   "impact_bowl", "status"]
-"""Columns of results.csv / results.parquet, one row per trial. ``impact`` is a ball past the lip of its
-lower or upper bowl (``model.LipOffsets``); ``impact_bowl`` says which (empty without impact)."""
+"""Columns of results.csv / results.parquet, one row per trial. ``a_max_g`` is eq 5.7 at the cabinet
+centroids (the thesis' a_max; it decides ``status``), ``a_max_cg_g`` at their mass centres
+(``model.response``). ``impact`` is a ball past the lip of its lower or upper bowl
+(``model.LipOffsets``); ``impact_bowl`` says which (empty without impact)."""
 
 D_CAPACITY_M = 0.18
 """Bearing displacement capacity (thesis Ch. 5.5.2: 2 x r_max = 18 cm)."""
@@ -40,7 +42,7 @@ A_LIMIT_G = 0.3
 
 def classify(d_max_m: float, a_max_g: float, impact: bool) -> str:
     """Thesis colour code: ``impact`` (red: d_max >= 18 cm or a ball past a lip), ``accel`` (yellow:
-    a_max > 0.3 g) or ``ok`` (white: operational)."""
+    a_max > 0.3 g, a_max at the cabinet centroids as eq 5.6-5.7) or ``ok`` (white: operational)."""
     if impact or d_max_m >= D_CAPACITY_M:
         return "impact"
     return "accel" if a_max_g > A_LIMIT_G else "ok"
@@ -54,7 +56,8 @@ def trial_params(base: PlatformParams, trial: Trial) -> PlatformParams:
 def _row(trial: Trial, r: Response) -> dict[str, Any]:
     return {"trial_id": trial.trial_id, "motion": trial.motion, "scale": trial.scale,
             "n_cabinets": trial.n_cabinets, "ecc_m": trial.ecc_m, "direction_deg": trial.direction_deg,
-            "dt": trial.dt, "a_max_g": r.a_max_g, "d_max_m": r.d_max_m, "theta_max_rad": r.theta_max_rad,
+            "dt": trial.dt, "a_max_g": r.a_max_g, "a_max_cg_g": r.a_max_cg_g, "d_max_m": r.d_max_m,
+            "theta_max_rad": r.theta_max_rad,
             "impact": r.impact, "impact_time_s": r.impact_time_s, "impact_bearing": r.impact_bearing,
             "impact_bowl": r.impact_bowl, "status": classify(r.d_max_m, r.a_max_g, r.impact)}
 

@@ -21,7 +21,7 @@ __all__ = ["PartialLog", "read_partial", "write_results", "PARTIAL_NAME"]
 
 PARTIAL_NAME = "partial.csv"
 _DTYPES = {"scale": float, "n_cabinets": int, "ecc_m": float, "direction_deg": float, "dt": float,
-           "a_max_g": float, "d_max_m": float, "theta_max_rad": float}
+           "a_max_g": float, "a_max_cg_g": float, "d_max_m": float, "theta_max_rad": float}
 
 
 def _cell(v: Any) -> str:
@@ -50,7 +50,8 @@ def read_partial(path: Path) -> dict[str, dict[str, Any]]:
 
     Raises:
         StudyError: the file exists but its header is not the results header (for example a log written
-            before the ``impact_bowl`` column, whose impacts tested the lower bowl only: not resumable).
+            before the ``impact_bowl`` column, whose impacts tested the lower bowl only, or before the
+            ``a_max_cg_g`` column, whose ``a_max_g`` was at the mass centres: not resumable).
     """
     if not path.is_file():
         return {}

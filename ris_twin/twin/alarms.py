@@ -12,7 +12,9 @@ Kinds (``blocks.ALARM_KINDS``):
   max_i max(|r_i|, |q_i|) > r_max (``model.LipOffsets``: with rotation |q_i| != |r_i|).
 * ``displacement_margin`` (WARN): max_i |p_i| (eq 5.8) > margin_fraction x capacity_m (0.8 x 0.18 m).
 * ``acceleration``: max_j |a_j| (eqs 5.6-5.7) > 0.25 g operational (WARN), > 0.30 g allowable (ERROR),
-  > 0.33 g impact load (ERROR, its own message and ``threshold`` value).
+  > 0.33 g impact load (ERROR, its own message and ``threshold`` value). a_j is evaluated at
+  ``AlarmConfig.accel_point`` of each cabinet: its centroid (default, the thesis' a_max, for which
+  Ch. 5.5.2 states the limits) or its mass centre; the events carry it as value ``point``.
 * ``measured_impact`` (ERROR): the measured platform acceleration (Ch. 2.3 average) > measured_spike_g.
 * ``health`` (WARN/ERROR): bad input samples, gaps, overruns; see :class:`HealthMonitor`.
 """
@@ -221,20 +223,21 @@ class AccelerationAlarm(_ThresholdAlarm):
 
     def __init__(self, gravity: float, cfg: AlarmConfig) -> None:
         super().__init__(cfg.accel_levels_g, cfg)
-        self.gravity, self.levels_g = float(gravity), cfg.accel_levels_g
+        self.gravity, self.levels_g, self.point = float(gravity), cfg.accel_levels_g, cfg.accel_point
 
     def update(self, t: NDArray[np.float64], a_norm: NDArray[np.float64]) -> list[AlarmEvent]:
-        """Args: t (k,) stamps; a_norm (k, N) cabinet total accelerations |a_j| (m/s^2)."""
+        """Args: t (k,) stamps; a_norm (k, N) cabinet total accelerations |a_j| at ``accel_point`` (m/s^2)."""
         a_g = np.max(a_norm, axis=1) / self.gravity
+        where = "centroid" if self.point == "centroid" else "mass centre"
 
         def describe(j: int, stage: int) -> tuple[str, dict[str, str]]:
             c = int(np.argmax(a_norm[j])) + 1
-            values = {"cabinet": str(c), "a_g": _fmt(float(a_g[j]))}
+            values = {"cabinet": str(c), "a_g": _fmt(float(a_g[j])), "point": self.point}
             if stage:
                 name, lim = self.names[stage - 1], self.levels_g[stage - 1]
                 values |= {"threshold": name, "threshold_g": _fmt(lim)}
                 return (f"acceleration above the {name.replace('_', ' ')} limit: cabinet {c} at "
-                        f"{values['a_g']} g > {_fmt(lim)} g"), values
+                        f"{values['a_g']} g > {_fmt(lim)} g (at its {where})"), values
             values |= {"threshold": "none", "threshold_g": _fmt(self.levels_g[0])}
             return f"OK: cabinet accelerations below {_fmt(self.levels_g[0])} g", values
         return self._events(t, a_g, describe)

@@ -5,7 +5,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from ris_twin.model import PlatformParams
+from ris_twin.model import ACCEL_POINTS, PlatformParams
 from ris_twin.sensors import SensorPolarity, StringPotLayout
 from ris_twin.twin.errors import TwinError
 
@@ -29,6 +29,10 @@ class AlarmConfig:
         capacity_m: d_max capacity, 2 r_max = 0.18 m (thesis 5.5.2, eq 5.8) (m).
         accel_levels_g: (operational, allowable, impact load) cabinet total acceleration limits
             (eq 5.7): 0.25 g, 0.30 g, 0.33 g (thesis 5.5.2), strictly increasing (g).
+        accel_point: where the acceleration alarm evaluates eq 5.6 on each cabinet: ``centroid``
+            (default; the thesis' a_max, "the X_t-Y_t position of the j th cabinet's centroid", the
+            point its 0.25/0.30/0.33 g criteria are stated for) or ``mass_centre`` (centroid + e).
+            The twin block's a_jx, a_jy are at the centroid either way (``model.ACCEL_POINTS``).
         hysteresis: relative; an alarm clears below (1 - hysteresis) x its threshold ...
         clear_after_s: ... once it has stayed below for this long, by sample stamps (s).
         measured_spike_g: measured platform acceleration spike threshold (impacts are spikes) (g).
@@ -46,6 +50,7 @@ class AlarmConfig:
     margin_fraction: float = 0.8
     capacity_m: float = 0.18
     accel_levels_g: tuple[float, float, float] = (0.25, 0.30, 0.33)
+    accel_point: str = "centroid"
     hysteresis: float = 0.05
     clear_after_s: float = 0.5
     measured_spike_g: float = 0.6
@@ -74,6 +79,8 @@ class AlarmConfig:
             raise TwinError(f"{c}.accel_levels_g", self.accel_levels_g,
                             "must be three finite, strictly increasing levels > 0 g (operational, allowable, impact)")
         object.__setattr__(self, "accel_levels_g", levels)
+        if not isinstance(self.accel_point, str) or self.accel_point not in ACCEL_POINTS:
+            raise TwinError(f"{c}.accel_point", self.accel_point, f"must be one of {', '.join(ACCEL_POINTS)}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -3,6 +3,12 @@
 One RK4 step of ``sample_dt`` per input sample on the model's :class:`RealTimeStepper` (eq 5.2
 state, x(0) = 0 at the first sample), so the outputs equal ``model.simulate(..., solver='realtime')``
 on the same samples for any block split. ROS-free; the rclpy nodes are thin adapters over it.
+
+The cabinet total accelerations of the block (``a_jx, a_jy``, /ris/twin/cabinet_accel) are eq 5.6
+at each cabinet's centroid, as the thesis defines them ("the X_t-Y_t position of the j th
+cabinet's centroid"), whatever the alarm's point: the contract's columns mean one thing. The
+acceleration alarm evaluates eq 5.6 at ``AlarmConfig.accel_point`` (default the centroid too;
+``mass_centre`` = centroid + e, computed beside it for the alarm only).
 """
 from __future__ import annotations
 
@@ -13,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ris_twin.model import RealTimeStepper, bearing_positions, cabinet_accelerations, cabinet_centres, lip_offsets
+from ris_twin.model import RealTimeStepper, bearing_positions, cabinet_accelerations, lip_offsets
 from ris_twin.sensors import SensorError, average_platform_acceleration, pose_from_string_pots
 from ris_twin.twin._ingest import plan
 from ris_twin.twin.alarms import (AccelerationAlarm, DisplacementMarginAlarm, HealthMonitor, ImpactAlarm, Issue,
@@ -69,7 +75,6 @@ class TwinEngine:
         self._clock = clock
         p = cfg.params
         self._xi = bearing_positions(p)
-        self._cab = cabinet_centres(p, mass_centre=True)
         self._e_l, self._e_t = cfg.layout.axes if cfg.layout is not None else _axes(cfg.direction_deg)
         self._columns = block_columns(p.n_bearings, p.n_cabinets)
         a = cfg.alarms
@@ -303,7 +308,10 @@ class TwinEngine:
             src = np.empty(0, dtype=np.int64)
         k = t.shape[0]
         self._n += k
+        # eq 5.6 at the cabinet centroids (the block's a_jx, a_jy); the alarm at cfg.alarms.accel_point
         cab = cabinet_accelerations(p, states, acc, ag) if k else np.empty((0, nc, 2))
+        cab_alarm = cab if self.cfg.alarms.accel_point == "centroid" or not k else \
+            cabinet_accelerations(p, states, acc, ag, point=self.cfg.alarms.accel_point)
         measured, residual, a_meas = self._measure(block, t, states, acc, ag, src, issues)
         events: list[AlarmEvent] = []
         if k:
@@ -315,7 +323,7 @@ class TwinEngine:
             py = states[:, 1:2] + s * xi[None, :, 0] + (c - 1.0) * xi[None, :, 1]
             events += self._impact.update(t, lip.r, lip.q)
             events += self._margin.update(t, np.sqrt(px * px + py * py))
-            events += self._accel.update(t, np.sqrt(cab[..., 0] ** 2 + cab[..., 1] ** 2))
+            events += self._accel.update(t, np.sqrt(cab_alarm[..., 0] ** 2 + cab_alarm[..., 1] ** 2))
             if block.platform_accel is not None:
                 events += self._measured.update(t, a_meas)
         elapsed = self._clock() - start

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ris_twin.model import RealTimeStepper, bearing_positions, cabinet_centres, lip_offsets, rhs
+from ris_twin.model import RealTimeStepper, accel_point_positions, bearing_positions, lip_offsets, rhs
 from ris_twin.model.geometry import bearing_cabinets
 from ris_twin.twin.errors import TwinError
 
@@ -75,7 +75,8 @@ class Forecast:
         peak_displacement_m, peak_displacement_bearing (1-based), peak_displacement_time_s:
             max_i |p_i| over rows 0..steps (eq 5.8).
         peak_lip_offset_m: max_i max(|r_i|, |q_i|) over the rows (m); > r_max means a contact.
-        peak_acc_g, peak_acc_cabinet (1-based), peak_acc_time_s: max_j |a_j| / g (eqs 5.6-5.7).
+        peak_acc_g, peak_acc_cabinet (1-based), peak_acc_time_s: max_j |a_j| / g (eqs 5.6-5.7, at
+            the cabinet centroids as the twin block's a_jx, a_jy and the thesis' a_max).
         t: (m,) stamps of the decimated trajectory (s); states: (m, ns) eq 5.2 states there;
             lip_offset: (m,) max_i max(|r_i|, |q_i|) there (m). Row 0 is t0; the last row is the
             last step integrated (the contact sample when stopped at it).
@@ -186,7 +187,7 @@ class Forecaster:
         self.step = self.stride * self.dt
         self._stepper = RealTimeStepper(params, self.step)  # the twin's stepper, on the forecast's own state
         self._xi = bearing_positions(params)
-        self._cab = cabinet_centres(params, mass_centre=True)
+        self._cab = accel_point_positions(params, "centroid")  # eq 5.6 at the centroids, as the twin block
         self._decim = max(1, round(1.0 / (float(trajectory_rate_hz) * self.step)))
         self._chunk = self.stride * max(1, round(float(chunk_s) / self.step))
         self._max_a = MAX_DRIVE_G * params.gravity

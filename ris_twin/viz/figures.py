@@ -1,7 +1,8 @@
 """Matplotlib figures in the thesis' layout (Figs 3.1, 5.1-5.6).
 
-Four panels: (a) displacements, (b) cabinet total accelerations, (c) rotation, (d) acceleration
-versus displacement, longitudinal = along the loading direction, transverse = perpendicular.
+Four panels: (a) displacements, (b) cabinet total accelerations (eq 5.6 at the cabinet centroid, the
+thesis' point; for N = 1 that is O), (c) rotation, (d) acceleration versus displacement,
+longitudinal = along the loading direction, transverse = perpendicular.
 """
 from __future__ import annotations
 

@@ -74,7 +74,8 @@ class _BagRuns:
 def test_a_second_run_on_a_busy_domain_is_refused_or_moved(tmp_path: Path) -> None:
     """A runs in real time on BUSY; B (ROS_DOMAIN_ID=BUSY) is refused in one line naming A's run and
     leaves no bag; C (no ROS_DOMAIN_ID) moves to FREE, says so and completes; A's bag holds A alone,
-    every stamp once, equal to the twin of A's own inputs (a_max 0.109 g, no impact).
+    every stamp once, equal to the twin of A's own inputs (a_max 0.110 g at the centroid, 0.109 g at the
+    mass centre; no impact).
 
     Fails whenever live's domain probe (ris_twin/nodes/_runner.py probe_domain: 1 s, then 10 spins
     for A's test_info) does not see A in time (B then runs beside A) or names only A's publishers:

@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from ris_twin.model import (BOWLS, Excitation, LipOffsets, bearing_positions, lip_offsets, load_preset, response,
-                            simulate)
+from ris_twin.model import (ACCEL_POINTS, BOWLS, Excitation, LipOffsets, ParameterError, accel_point_positions,
+                            bearing_positions, cabinet_accelerations, cabinet_centres, lip_offsets, load_preset,
+                            response, simulate)
 from ris_twin.model.dynamics import BOWL_TIE_M, bearing_kinematics
 from ris_twin.model.geometry import bearing_cabinets
 from ris_twin.motion import components, verteq2
@@ -117,3 +118,52 @@ def test_side_to_side_100_percent_first_impact_not_later_than_the_lower_bowl_tes
     k = int(np.searchsorted(tr.t, res.impact_time_s))
     assert res.impact_bowl == "upper" and lip.q[k, res.impact_bearing - 1] > R_MAX
     assert np.abs(lip.q[:k] - lip.r[:k]).max() > 5e-3  # noqa: PLR2004  (rotation: r_i drifts from p_i/2)
+
+
+def _eq56_by_hand(tr, xi):
+    """Eq 5.6 written out for one point xi (2,): u_g'' + u'' + theta'' D R xi - theta'^2 R xi, (k, 2)."""
+    th, w, dw = tr.states[:, 2], tr.states[:, 5], tr.acc[:, 2]
+    rx = np.cos(th) * xi[0] - np.sin(th) * xi[1]
+    ry = np.sin(th) * xi[0] + np.cos(th) * xi[1]
+    return np.column_stack([tr.ag[:, 0] + tr.acc[:, 0] - dw * ry - w * w * rx,
+                            tr.ag[:, 1] + tr.acc[:, 1] + dw * rx - w * w * ry])
+
+
+def test_centroids_and_mass_centres():
+    """xi_j of eq 5.6: the cabinet's centroid on its two planks ((x_j + x_j+1)/2, 0); G_j = xi_j + e."""
+    p = load_preset("ganged2")
+    np.testing.assert_array_equal(accel_point_positions(p), [[-0.375, 0.0], [0.375, 0.0]])
+    np.testing.assert_array_equal(accel_point_positions(p, "mass_centre"), [[-0.375, 0.122], [0.375, 0.122]])
+    np.testing.assert_array_equal(accel_point_positions(p, "mass_centre"), cabinet_centres(p, mass_centre=True))
+    assert ACCEL_POINTS == ("centroid", "mass_centre")
+    with pytest.raises(ParameterError, match=r"accel_point = 'G': must be one of centroid, mass_centre"):
+        accel_point_positions(p, "G")
+
+
+@pytest.mark.parametrize("preset", ["single", "ganged2"])
+def test_a_max_is_eq_5_6_at_the_centroid_and_the_mass_centre_value_is_beside_it(preset):
+    """VERTEQ-II-like at 50 % side-to-side (no impact). Measured: single 0.11031 g at the centroid
+    (= |u_g'' + u''|, the centroid is O) against 0.10500 g at the mass centre (+5.1 %); ganged2
+    0.11352 against 0.10829 g (+4.8 %). Front-to-back (no rotation) both points agree."""
+    p = load_preset(preset)
+    m = verteq2().scaled(50.0)
+    tr = simulate(p, Excitation(m.dt, components(m.ag, 90.0)), solver="realtime", dt=1e-3)
+    res = response(p, tr.t, tr.states, tr.acc, tr.ag)
+    assert not res.impact
+    for point, a_max, per_cab in (("centroid", res.a_max_g, res.a_max_per_cabinet_g),
+                                  ("mass_centre", res.a_max_cg_g, res.a_max_per_cabinet_cg_g)):
+        hand = [np.linalg.norm(_eq56_by_hand(tr, xi), axis=1).max() / p.gravity
+                for xi in accel_point_positions(p, point)]
+        np.testing.assert_allclose(per_cab, hand, rtol=1e-12)
+        assert a_max == max(per_cab)
+        np.testing.assert_allclose(cabinet_accelerations(p, tr.states, tr.acc, tr.ag, point=point),
+                                   np.stack([_eq56_by_hand(tr, xi) for xi in accel_point_positions(p, point)], 1),
+                                   rtol=1e-12, atol=1e-12)
+    if preset == "single":
+        assert res.a_max_g == pytest.approx(np.linalg.norm(tr.ag + tr.acc[:, 0:2], axis=1).max() / p.gravity, rel=1e-12)
+    want = {"single": (0.11031, 0.10500), "ganged2": (0.11352, 0.10829)}[preset]
+    assert (res.a_max_g, res.a_max_cg_g) == pytest.approx(want, abs=2e-5)
+    assert res.a_max_g_so_far[-1] == res.a_max_g
+    tr0 = simulate(p, Excitation(m.dt, components(m.ag, 0.0)), solver="realtime", dt=1e-3)
+    res0 = response(p, tr0.t, tr0.states, tr0.acc, tr0.ag)
+    assert res0.a_max_g == pytest.approx(res0.a_max_cg_g, rel=1e-12)

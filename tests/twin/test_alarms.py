@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ris_twin.model import bearing_positions, lip_offsets, response
-from ris_twin.twin import AlarmConfig, InputBlock, synthetic_test
+from ris_twin.twin import AlarmConfig, InputBlock, TwinError, synthetic_test
 from ris_twin.twin.alarms import AccelerationAlarm, ImpactAlarm, Latch
 
 from tests.twin.conftest import engine
@@ -111,8 +111,9 @@ def test_upper_bowl_impact_of_the_bundled_bag_run(single) -> None:  # type: igno
     assert first.level == 2 and first.values["bowl"] == "upper" and first.values["bearing"] == "3"
     assert first.stamp <= t[k_old] - 0.1  # measured 14.3887 s against 14.8223 s
     assert lip.r[k_new].max() < r_max < lip.q[k_new, 2]
-    assert cab_g[:k_new].max() < 0.25  # noqa: PLR2004  (measured 0.115 g)
-    assert cab_g[k_new:k_old].max() > 0.33  # noqa: PLR2004  (measured 0.616 g: the spike the old alarm missed)
+    # cab_g: the block's eq 5.6 at the centroid (for N = 1 that is O); at the mass centre 0.115 / 0.616 g
+    assert cab_g[:k_new].max() < 0.25  # noqa: PLR2004  (measured 0.116 g)
+    assert cab_g[k_new:k_old].max() > 0.33  # noqa: PLR2004  (measured 0.887 g: the spike the old alarm missed)
     # the alarm stamp is the response metric's impact time on the twin's own states
     res = response(single, t, states, np.vstack([o.acc for o in outs]), np.zeros((t.size, 2)))
     assert res.impact_time_s == first.stamp and res.impact_bowl == "upper"
@@ -141,13 +142,25 @@ def test_acceleration_levels_and_messages() -> None:
     assert alarm.status == ev[-1]
 
 
-def test_acceleration_alarm_on_the_impact_run(impact_test) -> None:  # type: ignore[no-untyped-def]
-    _, outs = _run(impact_test)
+@pytest.mark.parametrize(("point", "first"), [("centroid", "allowable"), ("mass_centre", "operational")])
+def test_acceleration_alarm_on_the_impact_run(impact_test, point: str, first: str) -> None:  # type: ignore[no-untyped-def]
+    """The lip spike at 1.743-1.744 s. At the centroid (default, eq 5.6 as the thesis) |a_1| goes from
+    below 0.25 g to 0.3078 g in one sample (measured: allowable at 1.74414 s); at the mass centre
+    the alarm first says operational (0.2626 g at 1.74316 s), as it did before issue 12."""
+    _, outs = _run(impact_test, alarms=AlarmConfig(accel_point=point))
     acc = _events(outs, "acceleration")
-    assert acc[0].level == 1 and acc[0].values["threshold"] == "operational"
+    assert acc[0].values["threshold"] == first and acc[0].level == (1 if first == "operational" else 2)
+    assert 1.743 <= acc[0].stamp <= 1.745
+    assert all(e.values["point"] == point for e in acc)
+    assert f"(at its {point.replace('_', ' ')})" in acc[0].message
     # the lip spike can jump a stage within one sample: the highest stage reached is named
     assert "impact_load" in {e.values["threshold"] for e in acc}
     assert all(e.level == 2 for e in acc if e.values["threshold"] in ("allowable", "impact_load"))
+
+
+def test_acceleration_point_is_validated() -> None:
+    with pytest.raises(TwinError, match=r"AlarmConfig.accel_point = 'cg'.*centroid, mass_centre"):
+        AlarmConfig(accel_point="cg")
 
 
 def test_latch_hysteresis_and_clear_timing() -> None:

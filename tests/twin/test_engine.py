@@ -86,3 +86,32 @@ def test_input_block_shapes_are_checked() -> None:
         InputBlock(np.zeros(2), np.zeros((2, 2)), np.zeros((2, 2)), string_pots=np.zeros((2, 2)))
     with pytest.raises(TwinError, match=r"InputBlock.t = \(2, 1\): must have shape \(k,\)"):
         InputBlock(np.zeros((2, 1)), np.zeros((2, 2)), np.zeros((2, 2)))
+
+
+def test_block_carries_the_centroid_and_the_alarm_watches_accel_point() -> None:
+    """The block's a_jx, a_jy are eq 5.6 at the centroids whatever ``accel_point``; the acceleration
+    alarm's values are at its point (here the mass centres of a ganged pair, side-to-side pulse, the
+    operational level lowered to 0.06 g so that it fires before any impact)."""
+    from ris_twin.model import accel_point_positions, cabinet_accelerations
+    from ris_twin.motion import pulse
+    from ris_twin.twin import AlarmConfig, synthetic_test
+
+    p = load_preset("ganged2")
+    st = synthetic_test(p, pulse(disp=0.2, vel=0.9, duration=3.0), 90.0, rate_hz=1024.0)
+    runs = {}
+    for point in ("centroid", "mass_centre"):
+        eng = engine(st.twin_config(alarms=AlarmConfig(accel_point=point, accel_levels_g=(0.06, 0.5, 0.6))))
+        runs[point] = [eng.process(b) for b in st.blocks(512)]
+    cab = {k: np.vstack([o.cabinet_acc for o in v]) for k, v in runs.items()}
+    assert np.array_equal(cab["centroid"], cab["mass_centre"])
+    outs = runs["mass_centre"]
+    states, acc = np.vstack([o.states for o in outs]), np.vstack([o.acc for o in outs])
+    ag = st.truth.ag
+    np.testing.assert_allclose(cab["centroid"], cabinet_accelerations(p, states, acc, ag), atol=1e-12)
+    a_cg = np.linalg.norm(cabinet_accelerations(p, states, acc, ag, point="mass_centre"), axis=2)
+    t = np.concatenate([o.t for o in outs])
+    ev = [e for o in outs for e in o.events if e.kind == "acceleration"]
+    assert ev and all(e.values["point"] == "mass_centre" for e in ev)
+    k = int(np.searchsorted(t, ev[0].stamp))
+    assert ev[0].values["a_g"] == f"{a_cg[k].max() / p.gravity:.4g}"
+    assert accel_point_positions(p, "centroid")[:, 1].tolist() == [0.0, 0.0]
