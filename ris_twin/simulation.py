@@ -53,9 +53,15 @@ def run(params: PlatformParams, motion: GroundMotion, *, direction_deg: float, s
     resp = response(params, traj.t, traj.states, traj.acc, traj.ag)
     t_free = scaled.last_significant_time() if scaled.pga > 0 else 0.0
     u_long = traj.states[:, 0:2] @ direction_vector(direction_deg)
-    fr = free_response(traj.t, u_long, t_free)
+    fr = free_response(traj.t, u_long, t_free, cycles=free_response_cycles(params))
     return RunResult(params, scaled, motion.name, direction_deg, scale_percent, traj, resp, fr.period_s, fr.damping_ratio,
                      t_free, time.perf_counter() - start)
+
+
+def free_response_cycles(params: PlatformParams) -> float:
+    """n of the period/damping measurement (eqs 3.1-3.2): 0.5 for the lined dishes (rolling damping: Table
+    3.1 measures their first half cycle, n = 0.5, the decay being too fast for a full one), else 1."""
+    return 0.5 if params.damping.model == "rolling" else 1.0
 
 
 def _num(x: float | None) -> float | None:
@@ -85,6 +91,7 @@ def summary_dict(res: RunResult, *, solver: str, wall_time_s: float) -> dict[str
         "period_s": _num(res.period_s),
         "damping_ratio": _num(res.damping_ratio),
         "free_response_from_s": res.free_from_s,
+        "free_response_cycles": free_response_cycles(p),
         "n_cabinets": p.n_cabinets,
         "n_bearings": p.n_bearings,
         "ecc_m": [p.ecc_x, p.ecc_y],
