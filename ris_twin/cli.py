@@ -5,6 +5,7 @@ The only module (with the node mains) that writes to stdout.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 import warnings
@@ -153,7 +154,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """The main job on the bundled default, live: single cabinet, e = (0, 0.122) m, side-to-side,
-    VERTEQ-II-like record at 100 %, real time at 4096 Hz: table_source -> twin -> recorder, then the
+    VERTEQ-II-like record at 100 %, real time at 4096 Hz, with the impact forecast: table_source -> twin
+    -> recorder (and the viewer's markers), then the
     Rerun recording and the analysis report of the log."""
     from ris_twin.model import load_preset
     from ris_twin.nodes.live import run_live
@@ -163,10 +165,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     params = load_preset("single")
     print(f"ris_twin demo: single cabinet (N = 1, m = {params.cabinet_mass:g} kg, e = (0, 0.122) m), "
           f"side-to-side, VERTEQ-II-like record at 100 %, {'real time' if args.rate == 1 else 'rate max'} "
-          f"at 4096 Hz with lab sensor noise\n", flush=True)
+          f"at 4096 Hz with lab sensor noise, with the impact forecast (3-s horizon)\n", flush=True)
     live = argparse.Namespace(replay=None, rate=args.rate, block_ms=15.625, out=str(out), sample_rate=4096.0,
                               noise="lab", name="demo_verteq2_100pct_side-to-side", single_process=False,
-                              quiet=False, motion="verteq2", direction="side-to-side")
+                              quiet=False, motion="verteq2", direction="side-to-side",
+                              forecast=True, horizon=3.0, forecast_margin=0.005, forecast_source="estimated",
+                              drive="", drive_scale=math.nan, drive_direction="", drive_offset=0.0)
     code = run_live(live, params=params, motion="verteq2", direction_deg=90.0, scale_percent=100.0, duration=None)
     bag = out / f"{live.name}.mcap"
     if code != 0 or not bag.is_file():
