@@ -54,6 +54,7 @@ class TableSource(Node):
         self.create_subscription(String, rd.name, self._on_ready, qos_profile(rd))
         self._twin_t, self._sent_t, self._clock_wall, self._twin_wall = -math.inf, -math.inf, 0.0, time.monotonic()
         self._twin_instance: str | None = None
+        self._twin_inputs = -1
         self._twin_lost = False
         self._rewind: float | None = None
         self._steps, self._pass = self.feed.steps(), 0  # type: ignore[operator]
@@ -88,7 +89,10 @@ class TableSource(Node):
 
     def _on_ready(self, msg: String) -> None:
         ready = parse_ready(msg.data)
-        if ready is None or ready.run_id != self.run_id or ready.instance == self._twin_instance:
+        if ready is None or ready.run_id != self.run_id:
+            return
+        self._twin_inputs = ready.inputs  # -1: a twin that does not say; 0: its input has not matched us yet
+        if ready.instance == self._twin_instance:
             return
         restarted = self._twin_instance is not None
         self._twin_instance, self._twin_wall, self._twin_lost = ready.instance, time.monotonic(), False
@@ -103,7 +107,7 @@ class TableSource(Node):
     def _ready(self) -> bool:
         waited = time.monotonic() - self._wait_start
         have = self.pubs["table_motion"].get_subscription_count()
-        twin_ok = not self.cfg.wait_for_twin or self._twin_instance is not None
+        twin_ok = not self.cfg.wait_for_twin or (self._twin_instance is not None and self._twin_inputs != 0)
         if (have >= self.cfg.wait_for_subscribers and twin_ok) or (self.cfg.wait_timeout_s
                                                                     and waited > self.cfg.wait_timeout_s):
             if have < self.cfg.wait_for_subscribers or not twin_ok:

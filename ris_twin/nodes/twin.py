@@ -1,8 +1,10 @@
 """The twin node: its run's input blocks in, every integrated sample, the latest state and alarms out."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 import threading
+import time
 
 import numpy as np
 import rclpy
@@ -27,6 +29,8 @@ from ris_twin.twin.run_identity import ready_json
 from ris_twin.twin.session import END_OF_RUN, TwinCore
 
 INPUTS = ("table_motion", *SENSORS)
+FORECAST_WARM_S = 15.0
+"""With --forecast, the twin's ready waits at most this long (s, wall from start) for the forecast's worker."""
 OUTPUTS = {"twin_block": Float64MultiArray, "twin_state": JointState, "platform_pose": PoseStamped,
            "balls": PoseArray, "cabinet_accel": JointState, "measured_pose": PoseStamped,
            "residual": JointState, "alarms": DiagnosticArray, "twin_ready": String, "forecast": Float64MultiArray,
@@ -48,16 +52,18 @@ class TwinNode(Node):
                      for k, t in OUTPUTS.items()}
         self.gate = OutputGate(self.pubs["twin_block"].get_subscription_count, self.cfg.wait_for_subscribers,
                                self.cfg.subscriber_wait_s)
+        self.subs = {}
         for key in INPUTS:
             spec = self.contract.topic(key)
-            self.create_subscription(Float64MultiArray, spec.name, lambda msg, k=key: self._on_block(k, msg),
-                                     qos_profile(spec))
+            self.subs[key] = self.create_subscription(Float64MultiArray, spec.name,
+                                                      lambda msg, k=key: self._on_block(k, msg), qos_profile(spec))
         info = self.contract.topic("test_info")
         self.create_subscription(String, info.name, self._on_info, qos_profile(info))
         self.expected: list[str] = []
         self._graph_checked = self._dirty = False
         self._ready_sent: object = None
         self._timer = self.create_timer(1.0 / self.cfg.output_rate_hz, self._tick)
+        self._t_start = time.monotonic()
         self._lock = threading.Lock()  # publishing: the forecast's thread publishes too
         self.forecast = None
         if self.cfg.forecast:
@@ -87,6 +93,11 @@ class TwinNode(Node):
 
     def _announce(self) -> None:
         ready = self.core.ready()
+        if ready is not None and ready.run_id and self.forecast is not None and not self.forecast.service.warm \
+                and time.monotonic() - self._t_start < FORECAST_WARM_S:
+            ready = None  # the source waits for the twin: let it wait until the first forecasts can run
+        if ready is not None:  # with the reader's side of the input match (run_identity.Ready.inputs)
+            ready = dataclasses.replace(ready, inputs=self.subs["table_motion"].get_publisher_count())
         if ready is not None and ready != self._ready_sent:
             self._ready_sent = ready
             self.pubs["twin_ready"].publish(String(data=ready_json(ready)))
@@ -178,6 +189,7 @@ class TwinNode(Node):
                 self.pubs["alarms"].publish(m.alarm_array(stamp, self._statuses(), self.core.run_id))
 
     def _tick(self) -> None:
+        self._announce()  # the input's match can come after the run's test_info
         if not self.gate.open:  # no liveness alarms while the input waits for the outputs' subscribers
             self._open_gate()
             return

@@ -56,6 +56,18 @@ def _observer(params: PlatformParams, dt: float) -> Any:
 MODES = ("process", "thread", "inline")
 
 
+def _warm() -> None:
+    """Load the forecast's compiled kernels at the worker's start (a 0.1-s forecast from rest, stride 1
+    and 2), not at the run's first job: the imports and numba's cache load take ~1-2 s, during which a
+    live run's first forecasts were late (its first warning 0.5-0.8 s of stamps later)."""
+    from ris_twin.model import load_preset
+    from ris_twin.twin.forecast import Forecaster
+
+    p = load_preset("single")
+    for stride in (1, 2):
+        Forecaster(p, 1.0 / 1024, stride=stride).run(0.0, np.zeros(2), np.zeros(p.n_states), np.zeros((102, 2)))
+
+
 def _worker(conn: Any) -> None:
     """The forecast process: ("bind", gen, params, dt, drive, cfg), ("reset", gen), ("job", gen, job) in;
     ("result", gen, result) or ("error", gen, text) out for each job. Ends on ("stop",) or when the
@@ -63,6 +75,11 @@ def _worker(conn: Any) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the twin's: it stops this process
+    try:
+        _warm()
+    except Exception as exc:  # noqa: BLE001 - said by the twin; the forecasts may still run, slower at first
+        conn.send(("error", -1, f"warm-up: {one_line(exc)}"))
+    conn.send(("warm",))
     mon: ForecastMonitor | None = None
     gen = -1
     while True:
@@ -114,6 +131,9 @@ class ForecastService:
         self._gen = 0
         self._bind_msg: tuple | None = None
         self._thread: threading.Thread | None = None
+        self._warm_evt = threading.Event()
+        if mode == "inline":
+            self._warm_evt.set()
         self._proc: Any = None
         self._conn: Any = None
         if mode == "process":
@@ -188,8 +208,27 @@ class ForecastService:
             if job is not None:
                 self._finish(mon, self._gen, mon.run(job))
 
+    @property
+    def warm(self) -> bool:
+        """The forecasts can run at once (the worker has loaded its kernels; always in the twin's process)."""
+        return self._warm_evt.is_set()
+
     def _loop(self) -> None:
         busy = False
+        if self.mode == "process":  # the worker's first word: its kernels are loaded
+            while not self._stop:
+                try:
+                    if not self._conn.poll(0.2):
+                        continue
+                    msg = self._conn.recv()
+                except (EOFError, OSError):
+                    self._dead()
+                    return
+                if msg[0] == "warm":
+                    break
+                if msg[0] == "error":
+                    self._once(f"impact forecast: {msg[2]}")
+        self._warm_evt.set()
         while True:
             if busy:  # process: wait for the worker's answer (recv in a blocked poll: no GIL held)
                 try:

@@ -65,6 +65,10 @@ class Ready:
         resume_t: stamp of its last integrated sample when it resumes a run (a checkpoint), else None.
         n_cabinets: the platform it built (a check for the source and the runner).
         origin: node, host, pid.
+        inputs: publishers of the table motion the twin's own subscription has matched (the reader's
+            side of the DDS match; -1 = not said). A source waiting for the twin waits for >= 1: a
+            VOLATILE reader that matches the source's writer late loses what came before (seen: a
+            twin that lost its first 0.9 s of a UDP run on a loaded machine).
     """
 
     run_id: str
@@ -72,12 +76,13 @@ class Ready:
     resume_t: float | None
     n_cabinets: int
     origin: dict[str, Any]
+    inputs: int = -1
 
 
 def ready_json(ready: Ready) -> str:
     """The /ris/twin/ready text."""
     doc = {"kind": READY_KIND, "version": 1, "run_id": ready.run_id, "instance": ready.instance,
-           "resume_t": ready.resume_t, "n_cabinets": ready.n_cabinets, **ready.origin}
+           "resume_t": ready.resume_t, "n_cabinets": ready.n_cabinets, "inputs": ready.inputs, **ready.origin}
     return json.dumps(doc, sort_keys=True)
 
 
@@ -95,7 +100,8 @@ def parse_ready(text: str) -> Ready | None:
         if resume is not None and not math.isfinite(resume):
             resume = None
         origin = {k: doc[k] for k in ("node", "host", "pid") if k in doc}
-        return Ready(str(doc.get("run_id", "")), str(doc["instance"]), resume, int(doc.get("n_cabinets", 0)), origin)
+        return Ready(str(doc.get("run_id", "")), str(doc["instance"]), resume, int(doc.get("n_cabinets", 0)), origin,
+                     int(doc.get("inputs", -1)))
     except (KeyError, TypeError, ValueError):
         return None
 

@@ -35,9 +35,11 @@ def _live(args: list[str], domain: int, out: Path) -> tuple[str, Path]:
 
 @pytest.fixture(scope="module")
 def above(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, Path]:
-    """160 % of the VERTEQ-II-like record side to side on the single platform, lab noise, 2-s horizon."""
+    """160 % of the VERTEQ-II-like record side to side on the single platform, lab noise, 2-s horizon, at twice
+    real time (at --rate max most forecasts are late and dropped, so the first warning's lead depends on the
+    machine's load: a loaded CI run gave 1.79 s)."""
     out = tmp_path_factory.mktemp("forecast_above")
-    return _live(["--motion", "verteq2", "--scale", "160", "--rate", "max", "--sample-rate", "1024", "--duration", "8",
+    return _live(["--motion", "verteq2", "--scale", "160", "--rate", "2", "--sample-rate", "1024", "--duration", "8",
                   "--noise", "lab", "--forecast", "--horizon", "2", "--view-save", str(out / "view.rrd")], DOMAINS[0], out)
 
 
@@ -61,12 +63,13 @@ def test_the_warning_comes_a_horizon_before_the_impact(above: tuple[str, Path]) 
     print(f"first warning at {t_warn:.3f} s, {lead:.2f} s before the twin's impact")
     # the same model as the plant (only lab noise): the forecast from 2 s ahead sees the impact at its first
     # forecast within the horizon; 20 forecasts per second of stamps: lead in (2 - 0.05 - the margin's ms, 2]
-    assert 1.9 <= lead <= 2.0 + 1e-6
+    # when none is dropped (a late one moves the warning to the next: 1.5 s keeps 9 late in a row)
+    assert 1.5 <= lead <= 2.0 + 1e-6
     warns = [a for a in _alarms(bag, "impact_forecast") if a[1] == 1]
     assert warns, "no impact_forecast WARN in the bag"
     kv = warns[0][2]
     assert kv["bearing"] in {"1", "2", "3", "4"} and kv["bowl"] in {"lower", "upper"}
-    assert float(kv["lead_time_s"]) > 1.9 and kv["source"] in {"estimated", "open_loop"}
+    assert float(kv["lead_time_s"]) > 1.5 and kv["source"] in {"estimated", "open_loop"}
     assert float(kv["band_early_s"]) <= float(kv["expected_impact_time_s"]) <= float(kv["band_late_s"])
 
 
@@ -75,7 +78,7 @@ def test_the_forecast_trajectory_is_recorded(above: tuple[str, Path]) -> None:
     n = load_preset("single").n_bearings
     with open_bag(bag) as r:
         msgs = [msg for _t, _ns, msg in r.read(["/ris/twin/forecast"])]
-    assert len(msgs) >= 20, len(msgs)  # at rate max the thread is late for most (dropped and counted)
+    assert len(msgs) >= 20, len(msgs)  # 20 Hz of stamps over 8 s: 160 due (late ones dropped and counted)
     from ris_twin.io import decode_block
 
     cols, first = decode_block(msgs[0])

@@ -36,6 +36,13 @@ def _port(col: RunListener, run: str) -> int:
     return int(_infos(col, run)[0]["daq"]["port"])
 
 
+def _twin_inputs(col: RunListener, run: str) -> int:
+    """The table-motion publishers the twin's subscription has matched, as its latest ready of ``run`` says."""
+    with col.lock:
+        docs = [json.loads(m.data) for m in col.msgs["twin_ready"]]
+    return max((int(d.get("inputs", -1)) for d in docs if d.get("run_id") == run), default=-1)
+
+
 def _status(col: RunListener, run: str) -> dict[str, Any]:
     docs = _infos(col, run)
     return docs[-1] if docs else {}
@@ -64,7 +71,7 @@ def _send(port: int, stream: Any, rate: float) -> None:
 def test_udp_twin_equals_table_source(tmp_path: Path) -> None:
     """The same simulated 2-s pulse, once from table_source and once as 1-sample datagrams at real time:
     the twin's rows agree to 1e-9 (float64 volts: the SI -> V -> SI chain is exact to round-off)."""
-    col = RunListener(121, ["table_motion", "twin_block", "test_info", "alarms"])
+    col = RunListener(121, ["table_motion", "twin_block", "test_info", "alarms", "twin_ready"])
     twin = start_node("twin", 121, {"direction": "side-to-side"}, log=tmp_path / "twin.log")
     procs = [twin]
     try:
@@ -81,7 +88,10 @@ def test_udp_twin_equals_table_source(tmp_path: Path) -> None:
         procs.append(udp)
         port = _port(col, RUN_UDP)
         assert wait_for(lambda: col.node.count_publishers("/ris/table/motion") >= 1, 20)
-        wait_for(lambda: False, 1.0)  # the twin's subscription matches the new publisher
+        # the twin's own table-motion subscription has matched the new publisher (the reader's side: its ready
+        # says so); sending before that lost the first 0.9 s of the run on a loaded machine (CI)
+        assert wait_for(lambda: _twin_inputs(col, RUN_UDP) >= 1, 30), "the twin never matched the udp source"
+        wait_for(lambda: False, 0.2)
         test = _raw(2.0)
         _send(port, datagrams(load_channel_map().datagram, test.raw, 1, first_index=test.first_index), 1.0)
         assert wait_for(lambda: col.end_markers("twin_block", RUN_UDP) >= 1, 60), (tmp_path / "udp.log").read_text()
