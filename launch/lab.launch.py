@@ -46,5 +46,6 @@ def generate_launch_description():
         Node(package="ris_twin", executable="udp_source", name="udp_source", output="screen",
              parameters=[os.path.join(params, "udp_source.yaml"),
                          {**platform, "run_id": run, "map": arg("map"), "bind": arg("bind"),
-                          "port": ParameterValue(arg("port"), value_type=int)}]),
+                          "port": ParameterValue(arg("port"), value_type=int), "wait_for_subscribers": 2,
+                          "wait_for_twin": True}]),
     ])

@@ -15,6 +15,7 @@ udp_source:
     idle_end_s: 0.0    # no datagram for this long (s, wall) after streaming started ends the run (end marker, status finished, exit 0); 0 = run until stopped  [0, 1e+06]
     wait_for_subscribers: 1    # hold the first blocks until the table motion has this many subscribers (DDS matches a new publisher late: what is published before is lost)  [0, 100]
     wait_timeout_s: 3.0    # hold them at most this long (s, wall), then publish and say so  [0, 60]
+    wait_for_twin: false    # hold them also until the twin of this run says its table-motion subscription matched this source (/ris/twin/ready inputs >= 1: the reader's side of the match)
     motion: "daq"    # what the lab runs, for /ris/test_info (a label)
     scale_percent: 100.0    # the motion's scale, for /ris/test_info (%)  [0, 1000]
     run_id: ""    # the run's id, announced on /ris/test_info and carried by every block; empty = a new one

@@ -50,6 +50,8 @@ UDP_PARAMS: tuple[ParamSpec, ...] = (
               "(DDS matches a new publisher late: what is published before is lost)", 0, 100, read_only=True),
     ParamSpec("wait_timeout_s", 3.0, "hold them at most this long (s, wall), then publish and say so", 0.0, 60.0,
               read_only=True),
+    ParamSpec("wait_for_twin", False, "hold them also until the twin of this run says its table-motion subscription "
+              "matched this source (/ris/twin/ready inputs >= 1: the reader's side of the match)", read_only=True),
     ParamSpec("motion", "daq", "what the lab runs, for /ris/test_info (a label)", read_only=True),
     ParamSpec("scale_percent", 100.0, "the motion's scale, for /ris/test_info (%)", 0.0, 1000.0, read_only=True),
     ParamSpec("run_id", "", "the run's id, announced on /ris/test_info and carried by every block; empty = a "
@@ -75,6 +77,7 @@ class UdpConfig:
     idle_end_s: float
     wait_for_subscribers: int
     wait_timeout_s: float
+    wait_for_twin: bool
     motion: str
     scale_percent: float
     run_id: str
@@ -150,6 +153,7 @@ def live_udp_params(args: argparse.Namespace, *, preset: str, direction: str, bl
             "motion": str(getattr(args, "motion", "daq")), "scale_percent": float(getattr(args, "scale", 100.0)),
             "idle_end_s": float(getattr(args, "udp_idle_end", None) or 0.0), "preset": preset, "direction": direction,
             "wait_for_subscribers": 2,  # the twin and the recorder
+            "wait_for_twin": True,  # and the twin's own subscription (a CI run lost the first 53 ms without)
             "run_id": run_id}
 
 

@@ -569,6 +569,12 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
         echo(f"live: run {run_id[:8]} on domain {env['ROS_DOMAIN_ID']}, recording to {nodes['ris_recorder']['output']}")
         if src == "udp_source":
             u = nodes[src]
+            # said once its socket is bound (its test_info says so): datagrams sent before go to a closed port
+            # (a test that sent at this line lost the first 0.05-0.44 s while the source was still importing)
+            bound_by = time.monotonic() + 30.0
+            while not stop.flag.is_set() and time.monotonic() < bound_by and kids[src].poll() is None and \
+                    (runner.infos.get(run_id) or {}).get("source") != "udp":
+                exe.spin_once(timeout_sec=0.05)
             echo(f"live: waiting for the DAQ's datagrams on udp://{u['bind']}:{u['port']} (map "
                  f"{u['map'] or 'thesis_11ch'}); a stand-in: ris-twin daq-send --port {u['port']}")
         src_code: int | None = None

@@ -27,7 +27,7 @@ from ris_twin.nodes._qos import qos_profile
 from ris_twin.nodes._udp_config import UDP_PARAMS, UdpConfig, udp_info
 from ris_twin.nodes._watchdog import install_parent_watchdog
 from ris_twin.twin import AlarmEvent
-from ris_twin.twin.run_identity import new_id, origin_fields
+from ris_twin.twin.run_identity import new_id, origin_fields, parse_ready
 from ris_twin.twin.test_info import with_fields
 
 
@@ -55,8 +55,10 @@ class UdpSource(Node):
         self._set_status("starting")
         self._alarm: tuple[int, str] = (-1, "")
         self._alarm_wall = self._started = 0.0
-        tw = c.topic("twin_block")
+        tw, rd = c.topic("twin_block"), c.topic("twin_ready")
         self.create_subscription(Float64MultiArray, tw.name, self._on_twin, qos_profile(tw))
+        self._twin_inputs = -1  # what this run's twin says of its table-motion subscription (-1: nothing yet)
+        self.create_subscription(String, rd.name, self._on_ready, qos_profile(rd))
         self.create_timer(0.1, self._tick)
         install_parent_watchdog(self)
         self.stream.start()
@@ -90,17 +92,23 @@ class UdpSource(Node):
             if self._gate_open is None:
                 matched = self.pubs["table_motion"].get_subscription_count()
                 waited = time.monotonic() - self._held_since if self._held else 0.0
-                if matched < self.cfg.wait_for_subscribers and blocks is not None and (
-                        not self._held or waited < self.cfg.wait_timeout_s):
+                ok = matched >= self.cfg.wait_for_subscribers and (not self.cfg.wait_for_twin or self._twin_inputs >= 1)
+                if not ok and blocks is not None and (not self._held or waited < self.cfg.wait_timeout_s):
                     return
-                if matched < self.cfg.wait_for_subscribers:
+                if not ok:
                     self.get_logger().warning(f"the table motion has {matched} of {self.cfg.wait_for_subscribers} "
-                                              f"subscribers after {waited:.1f} s: publishing anyway")
+                                              f"subscribers (the twin's says {self._twin_inputs} matched) after "
+                                              f"{waited:.1f} s: publishing anyway")
                 self._gate_open = matched
             held, self._held = self._held, []
             for item in held:
                 for key, (cols, data) in item.items():
                     self.pubs[key].publish(fill_float64_multiarray(Float64MultiArray(), cols, data, run=self.run_id))
+
+    def _on_ready(self, msg: String) -> None:
+        ready = parse_ready(msg.data)
+        if ready is not None and ready.run_id == self.run_id:
+            self._twin_inputs = ready.inputs
 
     def _restarted(self) -> None:
         """A new source instance: the twin ends the run segment (as for a restarted table source)."""
