@@ -56,11 +56,7 @@ class ForecastOutputs:
             node.pubs["forecast"].publish(fill_float64_multiarray(Float64MultiArray(),
                                                                   forecast_columns(mon.params.n_bearings), rows, run=run))
             for ev in events:
-                text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
-                if ev.level:  # two calls: rclpy's logger keeps one severity per call site
-                    node.get_logger().warning(text)
-                else:
-                    node.get_logger().info(text)
+                m.log_alarm(node.get_logger(), ev)
             if events:
                 node.pubs["alarms"].publish(m.alarm_array(mon.status.stamp, self.statuses(), run))
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
     from ris_twin.twin import AlarmEvent
 
-__all__ = ["RESIDUAL_NAMES", "alarm_array", "balls", "cabinet_accel", "joint_state", "pose_stamped", "state"]
+__all__ = ["RESIDUAL_NAMES", "alarm_array", "balls", "cabinet_accel", "joint_state", "log_alarm", "pose_stamped", "state"]
 
 RESIDUAL_NAMES = ("u_long", "u_trans", "theta", "a_long", "a_trans")
 HARDWARE_ID = "ris_twin"
@@ -116,3 +116,12 @@ def alarm_array(t: float, status: dict[str, AlarmEvent], run_id: str = "") -> Di
         out.append(st)
     msg.status = out
     return msg
+
+
+def log_alarm(logger: Any, ev: AlarmEvent) -> None:
+    """One alarm transition in the node's log: WARN for a raised level, INFO for OK."""
+    text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
+    if ev.level:  # two calls: rclpy's logger keeps one severity per call site
+        logger.warning(text)
+    else:
+        logger.info(text)

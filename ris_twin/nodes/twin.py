@@ -178,11 +178,7 @@ class TwinNode(Node):
         events = [e for e in self.core.new_events if e.level > 0] or self.core.new_events
         stamp = min((e.stamp for e in events), default=self.core.last_t)
         for ev in events:
-            text = f"alarm {ev.kind} level {ev.level} at t = {ev.stamp:.6f} s: {ev.message}"
-            if ev.level:  # two calls: rclpy's logger keeps one severity per call site
-                self.get_logger().warning(text)
-            else:
-                self.get_logger().info(text)
+            m.log_alarm(self.get_logger(), ev)
         self.core.new_events.clear()
         if self.core.status:
             with self._lock:

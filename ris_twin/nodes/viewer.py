@@ -123,27 +123,29 @@ class ViewerNode(Node):
         if self.stream is not None:
             self.stream.test_info(msg.data)
 
-    def _on_block(self, key: str, msg: Float64MultiArray) -> None:
+    def _decode(self, msg: Float64MultiArray, what: str) -> tuple[tuple[str, ...], Any] | None:
+        """A block of this viewer's run, decoded (None: another run's, or malformed: said, throttled)."""
         if self.run_id and block_run(msg) != self.run_id:
-            return
+            return None
         try:
-            cols, data = decode_block(msg)
+            return decode_block(msg)
         except BlockError as exc:
-            self.get_logger().warning(f"block not shown: {exc}", throttle_duration_sec=5.0)
+            self.get_logger().warning(f"{what} not shown: {exc}", throttle_duration_sec=5.0)
+            return None
+
+    def _on_block(self, key: str, msg: Float64MultiArray) -> None:
+        if (got := self._decode(msg, "block")) is None:
             return
+        cols, data = got
         if key == "twin_block" and data.shape[0]:
             self.latest = (cols, data[-1])
         if self.stream is not None and not self.finished:
             self.stream.add_block(key, cols, data, time.monotonic())
 
     def _on_forecast(self, msg: Float64MultiArray) -> None:
-        if self.run_id and block_run(msg) != self.run_id:
+        if (got := self._decode(msg, "forecast")) is None:
             return
-        try:
-            cols, data = decode_block(msg)
-        except BlockError as exc:
-            self.get_logger().warning(f"forecast not shown: {exc}", throttle_duration_sec=5.0)
-            return
+        cols, data = got
         self.forecast = (cols, data)
         if self.stream is not None and not self.finished:
             self.stream.add_forecast(cols, data)
