@@ -38,6 +38,9 @@ class Trial:
         ecc_m: e_y (m).
         direction_deg: loading direction (deg, 0 = front-to-back = Y_t).
         dt: integration step (s).
+        after_impact_s: the trial stops this long after its first impact (None: the whole record).
+            Post-impact peaks are not valid anyway (thesis Ch. 5.5.1); the status and the impact
+            fields do not depend on it (``model.lanes``).
     """
 
     motion: str
@@ -46,17 +49,31 @@ class Trial:
     ecc_m: float
     direction_deg: float
     dt: float
+    after_impact_s: float | None = None
 
     @property
     def trial_id(self) -> str:
-        """A stable text key: the same trial always has the same id (resume key)."""
-        return (f"{self.motion}|s={self.scale:g}|N={self.n_cabinets}|e={self.ecc_m:g}"
-                f"|d={self.direction_deg:g}|dt={self.dt:g}")
+        """A stable text key: the same trial always has the same id (resume key).
+
+        Numbers are written ``%g`` (the grid's ids since the first sweep), or in round-trip form
+        where ``%g`` would lose digits (a bisected scale such as 123.390625 %), so two different
+        trials never share an id. A trial that stops after its impact says so (``|stop=1``): its
+        post-impact peaks differ from the whole record's, so it is a different result.
+        """
+        tid = (f"{self.motion}|s={_key(self.scale)}|N={self.n_cabinets}|e={_key(self.ecc_m)}"
+               f"|d={_key(self.direction_deg)}|dt={_key(self.dt)}")
+        return tid if self.after_impact_s is None else f"{tid}|stop={_key(self.after_impact_s)}"
 
     @property
     def config(self) -> tuple[str, int, float, float]:
         """The configuration this trial belongs to (all scales of it form one Dask task)."""
         return (self.motion, self.n_cabinets, self.ecc_m, self.direction_deg)
+
+
+def _key(x: float) -> str:
+    """``%g`` of ``x``, or its round-trip ``repr`` when ``%g`` would not read back as ``x``."""
+    g = f"{x:g}"
+    return g if float(g) == x else repr(float(x))
 
 
 def _number(tok: str, option: str, text: str) -> float:
@@ -119,7 +136,8 @@ def parse_ecc(text: str, option: str = "--ecc") -> list[float]:
 
 
 def build_trials(motions: Sequence[str], scales: Sequence[float], cabinets: Sequence[int],
-                 eccs: Sequence[float], directions: Sequence[float], dt: float) -> list[Trial]:
+                 eccs: Sequence[float], directions: Sequence[float], dt: float,
+                 after_impact_s: float | None = None) -> list[Trial]:
     """The full factorial grid, ordered config by config (motion, N, ecc, direction, then scale)."""
-    return [Trial(m, float(s), int(n), float(e), float(d), float(dt))
+    return [Trial(m, float(s), int(n), float(e), float(d), float(dt), after_impact_s)
             for m in motions for n in cabinets for e in eccs for d in directions for s in scales]
