@@ -89,7 +89,7 @@ def isolator_period(params: PlatformParams, amplitude_m: float | None = None) ->
     """Free-vibration period [s] of the planar single-degree model (eq 1.1) swinging at ``amplitude_m``.
 
     ``T(A) = 4 int_0^A du / sqrt(2 (V(A) - V(u)))``, ``V(u) = 2 g eta(u/2)`` (eta of eq 4.13), taken with
-    u = A sin(theta) and split where the ball crosses r*.
+    u = A sin(theta), split where the ball crosses r*, the height drop formed without cancellation.
 
     Args:
         params: the platform (its bowl and gravity; mass and damping do not enter).
@@ -100,24 +100,41 @@ def isolator_period(params: PlatformParams, amplitude_m: float | None = None) ->
     """
     from scipy.integrate import quad
 
-    from ris_twin.model.bowl import height
-
     amp = reference_amplitude(params) if amplitude_m is None else amplitude_m
     u_ref = reference_amplitude(params)
     if not (isinstance(amp, (int, float)) and math.isfinite(amp) and 0 < amp <= u_ref * (1 + 1e-12)):
         raise MotionError("isolator_period.amplitude_m", amp, f"must be in (0, 2 r_max] = (0, {u_ref:g}] m "
                           "(past it the balls are on the lip, the impact spring)")
     bowl, g = params.bowl, params.gravity
-    top = float(height(bowl, amp / 2.0))
+    amp = min(float(amp), u_ref)
 
     def integrand(theta: float) -> float:
-        drop = top - float(height(bowl, amp * math.sin(theta) / 2.0))
+        drop = _drop(bowl.radius, bowl.r_star, bowl.slope, amp / 2.0, theta)
         return amp * math.cos(theta) / math.sqrt(4.0 * g * drop) if drop > 0 else 0.0
 
     kinks = [math.asin(2.0 * bowl.r_star / amp)] if 0 < 2.0 * bowl.r_star < amp else []
     edges = [0.0, *kinks, math.pi / 2]
-    quarter = sum(quad(integrand, a, b, epsabs=0.0, epsrel=1e-11, limit=200)[0] for a, b in zip(edges, edges[1:]))
+    quarter = sum(quad(integrand, a, b, epsabs=0.0, epsrel=1e-12, limit=200)[0] for a, b in zip(edges, edges[1:]))
     return 4.0 * quarter
+
+
+def _drop(radius: float, r_star: float, slope: float, b: float, theta: float) -> float:
+    """eta(b) - eta(b sin theta) [m] for b <= r_max (eq 4.13 without the lip), free of cancellation.
+
+    With a = b sin(theta) and b - a = b cos^2(theta) / (1 + sin(theta)): on the sphere
+    eta(c) - eta(a) = (c - a)(c + a) / (sqrt(R^2 - a^2) + sqrt(R^2 - c^2)), on the cone s (b - a); the
+    plain difference of :func:`ris_twin.model.bowl.height` loses up to 1e-9 of it near the turning point.
+    """
+    a = b * math.sin(theta)
+    d = b * math.cos(theta) ** 2 / (1.0 + math.sin(theta))  # b - a
+    out = 0.0
+    if a < r_star:
+        c = min(b, r_star)
+        ca = d if c == b else r_star - a
+        out += ca * (c + a) / (math.sqrt(radius * radius - a * a) + math.sqrt(radius * radius - c * c))
+    if b > r_star:
+        out += slope * (d if a >= r_star else b - r_star)
+    return out
 
 
 def effective_period_note(params: PlatformParams) -> str:
