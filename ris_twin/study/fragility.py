@@ -443,7 +443,7 @@ def performance_summary(capacities: pd.DataFrame, limit_state: str = "impact") -
 
     Returns:
         ``PERFORMANCE_COLUMNS``, scales in %; ``median_bound`` / ``p84_bound`` are True where a censored
-        record's ceiling is at or below the quantile (it is then a lower bound).
+        record's ceiling enters the quantile's interpolation (it is then a lower bound).
 
     Raises:
         StudyError: a column is missing or no row has ``limit_state``.
@@ -459,9 +459,14 @@ def performance_summary(capacities: pd.DataFrame, limit_state: str = "impact") -
         cen = g["censored"].astype(bool).to_numpy()
         safe = np.where(cen, g["scale_max"].to_numpy(dtype=float), g["safe_scale"].to_numpy(dtype=float))
         p16, p50, p84 = np.quantile(safe, [0.16, 0.5, 0.84])
-        low = float(safe[cen].min()) if cen.any() else math.inf
+        cs = cen[np.argsort(safe, kind="stable")]
+
+        def bound(q: float, cs: NDArray[np.bool_] = cs) -> bool:  # a censored value enters the interpolation
+            h = (len(cs) - 1) * q
+            return bool(cs[math.floor(h)] or cs[math.ceil(h)])
+
         rows.append(dict(zip(CONFIG, key), n_records=len(g), n_censored=int(cen.sum()), safe_p16=p16,
-                         safe_median=p50, safe_p84=p84, median_bound=bool(p50 >= low), p84_bound=bool(p84 >= low)))
+                         safe_median=p50, safe_p84=p84, median_bound=bound(0.5), p84_bound=bound(0.84)))
     return pd.DataFrame(rows, columns=PERFORMANCE_COLUMNS)
 
 
