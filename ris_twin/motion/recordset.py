@@ -16,7 +16,7 @@ eq A-1, NM_i = median_j(PGV_PEER,j) / PGV_PEER,i, one factor for both components
 PGV_PEER is PEER's orientation-independent geometric-mean PGV of the two components. It is not the
 geometric mean of the as-recorded peaks (record 1: 60.8 against 57.2 cm/s) but the median over rotation
 angles of the geometric mean of the rotated components' peaks (GMRotD50; PEER's GMRotI50 is its
-period-independent variant): :func:`pgv_gmrotd50` reproduces the tabulated PGV_PEER to 0.6 % (docs/motion.md).
+period-independent variant): :func:`pgv_gmrotd50` reproduces the tabulated PGV_PEER to 0.5 % (docs/motion.md).
 
 Names use the PEER terms, one per component, filesystem-safe and unique:
 ``FF01a_RSN953_Northridge1994_BeverlyHillsMulhol_MUL009`` = set prefix (FF far field, NF near field) and
