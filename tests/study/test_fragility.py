@@ -182,10 +182,11 @@ def test_writers_csv_and_parquet_roundtrip(tmp_path: Path) -> None:
     assert sorted(tab["im"].unique()) == ["pga_g", "scale"] and len(tab) == 4
     pd.testing.assert_frame_equal(tab[tab["im"] == "scale"].reset_index(drop=True),
                                   fragility_table(caps, "scale", boot=30), check_dtype=False)
-    csv = pd.read_csv(tmp_path / "out" / "fragility.csv", keep_default_na=False, na_values=[""])
+    csv = pd.read_csv(tmp_path / "out" / "fragility.csv", dtype={"flag": str}).fillna({"flag": ""})
     num = [c for c in TABLE_COLUMNS if c not in ("im", "limit_state", "flag", "ok")]
     np.testing.assert_allclose(csv[num].to_numpy(dtype=float), tab[num].to_numpy(dtype=float), rtol=1e-15)
     assert csv["ok"].tolist() == tab["ok"].tolist()
+    assert csv["flag"].tolist() == tab["flag"].tolist()
     cvc = pd.read_csv(tmp_path / "out" / "fragility_curves.csv")
     np.testing.assert_allclose(cvc["p"], cv["p"], rtol=1e-15)
     assert len(cvc) == len(cv) == 4 * 126
