@@ -4,7 +4,8 @@ A cold cache (fresh clone, CI, new lab PC) costs a few seconds of compilation th
 kernel runs; ``make venv`` runs this module once so that tests, demos and the live twin start warm.
 It makes the calls the twin and the simulation make, on a few zero samples: a :class:`TwinEngine`
 with string pots (the engine warms the stepper and the pose solve at construction) and a real-time
-``simulate`` of a record off the output grid (stepped finer, derivatives recomputed at the output). The kernels' argument types do not depend on the number of
+``simulate`` of a record off the output grid (stepped finer, derivatives recomputed at the output) and a tiny
+:func:`~ris_twin.model.run_lanes` (the sweep's lane kernels). The kernels' argument types do not depend on the number of
 cabinets (every array is C-contiguous float64), so one preset warms all of them. The cache directory
 is ``ris_twin._jit.CACHE_DIR`` (``NUMBA_CACHE_DIR``, else ``$XDG_CACHE_HOME/ris_twin/numba``...).
 """
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ris_twin import _jit
-from ris_twin.model import Excitation, load_preset, simulate
+from ris_twin.model import BatchCase, Excitation, load_preset, run_lanes, simulate
 from ris_twin.twin import TwinConfig, TwinEngine, default_layout
 
 __all__ = ["WarmReport", "main", "warm"]
@@ -71,6 +72,9 @@ def warm() -> WarmReport:
     TwinEngine(TwinConfig(params, dt, 90.0, layout=default_layout(params, 90.0)))
     # a record off the output grid: stepped finer, interpolated, derivatives recomputed (rhs_many)
     simulate(params, Excitation(2.5e-3, np.zeros((4, 2))), solver="realtime", dt=1e-3)
+    # the sweep's lane kernels (run_lanes), with and without the rolling-resistance loop
+    exc = Excitation(2e-3, np.zeros((4, 2)))
+    run_lanes([BatchCase(params, exc), BatchCase(load_preset("single_damped"), exc)], dt=2e-3, workers=1)
     hits, misses = _counts()
     jit = any(hasattr(k, "signatures") for k in _jit.kernels())
     missing = tuple(name for name, n in _jit.compiled_signatures().items()

@@ -5,7 +5,7 @@ right-hand side (eqs 4.2, 4.11, the rolling resistance where fr > 0) as ``_kerne
 ``_kernels.rhs_into``, written with the arithmetic in the same order and without fastmath, so every
 lane's states are bit for bit those of the scalar kernel (IEEE operations are exact per lane; a
 packed ``vmulpd`` rounds each element as ``vmulsd`` does). Only the layout differs: structure of
-arrays, ``y[ns, L]``, every per-lane loop ``for l in range(l0, l1)`` over contiguous memory, so LLVM
+arrays, ``y[ns, L]``, every per-lane loop ``for l in range(nl)`` over contiguous memory, so LLVM
 vectorises it; cos/sin (and tanh of the rolling model) sit in loops of their own, which stay scalar
 calls into libm (numba has no SVML here) without keeping the rest from vectorising.
 
@@ -33,7 +33,7 @@ import numpy as np
 
 from ris_twin._jit import njit
 
-__all__ = ["lanes_run", "rhs_lanes", "BOWL_TIE_M"]
+__all__ = ["lanes_run", "BOWL_TIE_M"]
 
 BOWL_TIE_M = 1e-9  # = dynamics.BOWL_TIE_M (a test checks they agree; no import of dynamics here)
 
@@ -43,16 +43,16 @@ _NWK = 8
 
 
 @njit
-def _trig(y, c, s, l0, l1):  # type: ignore[no-untyped-def]
-    """c, s = cos, sin of theta (row 2 of ``y``) for lanes [l0, l1): the transcendental loop."""
-    for l in range(l0, l1):
+def _trig(y, c, s, nl):  # type: ignore[no-untyped-def]
+    """c, s = cos, sin of theta (row 2 of ``y``) for lanes [0, nl): the transcendental loop."""
+    for l in range(nl):
         c[l] = math.cos(y[2, l])
         s[l] = math.sin(y[2, l])
 
 
 @njit
-def rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, l0, l1):  # type: ignore[no-untyped-def]
-    """dy/dt of every lane in [l0, l1), as ``_kernels.rhs_into`` per lane (same operation order).
+def _rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, nl):  # type: ignore[no-untyped-def]
+    """dy/dt of every lane in [0, nl), as ``_kernels.rhs_into`` per lane (same operation order).
 
     Args:
         y: (ns, L) states of eq 5.2, one column per lane.
@@ -62,18 +62,19 @@ def rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, l0,
         c, s: (L,) output cos, sin of theta (reused by the metrics after the last stage).
         wk: (8, L) work array.
         has_fr: whether any lane has a rolling resistance (fr > 0): then the tanh gets a loop of its own.
-        l0, l1: the lanes to evaluate.
+        nl: the lanes to evaluate, [0, nl) (a loop from 0: numba's index wrap-around test on
+            ``range(l0, l1)`` keeps LLVM from vectorising).
     """
-    _trig(y, c, s, l0, l1)
+    _trig(y, c, s, nl)
     n = mgb.shape[0]
-    for l in range(l0, l1):
+    for l in range(nl):
         wk[_FX, l] = 0.0
         wk[_FY, l] = 0.0
         wk[_TQ, l] = 0.0
     for i in range(n):
         jx = 6 + 2 * i
         jy = 7 + 2 * i
-        for l in range(l0, l1):
+        for l in range(nl):
             ux = y[0, l]
             uy = y[1, l]
             dux = y[3, l]
@@ -118,17 +119,19 @@ def rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, l0,
             gu = mgb[i, l] * g2
             Fx = cd[i, l] * drx + gl * rx + gu * qx
             Fy = cd[i, l] * dry + gl * ry + gu * qy
-            if has_fr:
-                wk[_GX, l] = Fx
-                wk[_GY, l] = Fy
-                wk[_WX, l] = wx
-                wk[_WY, l] = wy
-            else:
+            wk[_GX, l] = Fx  # a branch on has_fr here would keep the loop from vectorising
+            wk[_GY, l] = Fy
+            wk[_WX, l] = wx
+            wk[_WY, l] = wy
+        if not has_fr:
+            for l in range(nl):
+                Fx = wk[_GX, l]
+                Fy = wk[_GY, l]
                 wk[_FX, l] += Fx
                 wk[_FY, l] += Fy
-                wk[_TQ, l] += -wy * Fx + wx * Fy
-        if has_fr:
-            for l in range(l0, l1):  # the transcendental loop of the rolling model (_kernels._rolling_factor)
+                wk[_TQ, l] += -wk[_WY, l] * Fx + wk[_WX, l] * Fy
+        else:
+            for l in range(nl):  # the transcendental loop of the rolling model (_kernels._rolling_factor)
                 f = fr[i, l]
                 if f > 0.0:
                     vx = out[jx, l]
@@ -140,7 +143,7 @@ def rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, l0,
                         wk[_KF, l] = f / vr * (1.0 - x * x / 3.0)
                     else:
                         wk[_KF, l] = f * math.tanh(x) / v
-            for l in range(l0, l1):
+            for l in range(nl):
                 Fx = wk[_GX, l]
                 Fy = wk[_GY, l]
                 if fr[i, l] > 0.0:
@@ -150,7 +153,7 @@ def rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, l0,
                 wk[_FX, l] += Fx
                 wk[_FY, l] += Fy
                 wk[_TQ, l] += -wk[_WY, l] * Fx + wk[_WX, l] * Fy
-    for l in range(l0, l1):
+    for l in range(nl):
         M = sc[0, l]
         IG = sc[1, l]
         ex = sc[2, l]
@@ -178,8 +181,8 @@ def rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, l0,
 
 @njit
 def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, dmx, rmx, qmx, thm, rn, qn, mo,
-             l0, l1):  # type: ignore[no-untyped-def]
-    """Fold the current state of lanes [l0, l1) into their peaks (eqs 5.6-5.8, |r_i|, |q_i|, |theta|).
+             nl):  # type: ignore[no-untyped-def]
+    """Fold the current state of lanes [0, nl) into their peaks (eqs 5.6-5.8, |r_i|, |q_i|, |theta|).
 
     The order of operations is that of ``response.cabinet_accelerations`` and
     ``dynamics.bearing_kinematics``; a NaN, once seen, stays (as NumPy's max). ``rn``/``qn`` (n, L)
@@ -188,7 +191,7 @@ def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, d
     ncab = cenx.shape[0]
     n = xix.shape[0]
     for j in range(ncab):
-        for l in range(l0, l1):
+        for l in range(nl):
             cc = c[l]
             sn = s[l]
             dd = kc[5, l]
@@ -212,7 +215,7 @@ def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, d
             m = acg[j, l]
             if not a <= m and m == m:
                 acg[j, l] = a
-    for l in range(l0, l1):
+    for l in range(nl):
         a = abs(y[2, l])
         m = thm[l]
         if not a <= m and m == m:
@@ -221,7 +224,7 @@ def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, d
     for i in range(n):
         jx = 6 + 2 * i
         jy = 7 + 2 * i
-        for l in range(l0, l1):
+        for l in range(nl):
             cc = c[l]
             sn = s[l]
             xx = xix[i, l]
@@ -350,21 +353,21 @@ def lanes_run(lanes, h, ag, agm, off, steps, stop, xi, mgb, cd, fr, sc, cen, cg,
         for j in range(ns):
             for l in range(nl):
                 tmp[j, l] = y[j, l] + hh * kc[j, l]
-        rhs_lanes(tmp, amx, amy, xix, xiy, lmgb, lcd, lfr, lsc, k2, c, s, wk, has_fr, 0, nl)
+        _rhs_lanes(tmp, amx, amy, xix, xiy, lmgb, lcd, lfr, lsc, k2, c, s, wk, has_fr, nl)
         for j in range(ns):
             for l in range(nl):
                 tmp[j, l] = y[j, l] + hh * k2[j, l]
-        rhs_lanes(tmp, amx, amy, xix, xiy, lmgb, lcd, lfr, lsc, k3, c, s, wk, has_fr, 0, nl)
+        _rhs_lanes(tmp, amx, amy, xix, xiy, lmgb, lcd, lfr, lsc, k3, c, s, wk, has_fr, nl)
         for j in range(ns):
             for l in range(nl):
                 tmp[j, l] = y[j, l] + h * k3[j, l]
-        rhs_lanes(tmp, a1x, a1y, xix, xiy, lmgb, lcd, lfr, lsc, k4, c, s, wk, has_fr, 0, nl)
+        _rhs_lanes(tmp, a1x, a1y, xix, xiy, lmgb, lcd, lfr, lsc, k4, c, s, wk, has_fr, nl)
         for j in range(ns):
             for l in range(nl):
                 y[j, l] += h6 * (kc[j, l] + 2.0 * k2[j, l] + 2.0 * k3[j, l] + k4[j, l])
-        rhs_lanes(y, a1x, a1y, xix, xiy, lmgb, lcd, lfr, lsc, kc, c, s, wk, has_fr, 0, nl)
+        _rhs_lanes(y, a1x, a1y, xix, xiy, lmgb, lcd, lfr, lsc, kc, c, s, wk, has_fr, nl)
         _observe(y, kc, a1x, a1y, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, dmx, rmx, qmx, thm[0], rn, qn,
-                 mo[0], 0, nl)
+                 mo[0], nl)
         l = 0
         while l < nl:  # bookkeeping: impact, end of trial, refill or shrink
             k[l] += 1
@@ -430,7 +433,12 @@ def _store(l, q, acen, acg, dmx, rmx, qmx, thm, imp, bear, upper, k, o_acen, o_a
 def _load(l, q, ag, off, xi, mgb, cd, fr, sc, cen, cg, y, kc, xix, xiy, lmgb, lcd, lfr, lsc, cenx, ceny, cgx, cgy,
           acen, acg, dmx, rmx, qmx, thm, rn, qn, mo, wk, c, s, a1x, a1y, case, k, imp, bear, upper,
           has_fr):  # type: ignore[no-untyped-def]
-    """Put trial q into lane l at rest (x(0) = 0), with its FSAL derivative and its peaks at t = 0."""
+    """Put trial q into lane l at rest (x(0) = 0), with its FSAL derivative and its peaks at t = 0.
+
+    The derivative and the peaks are evaluated on lanes [0, l + 1) (the kernels loop from lane 0):
+    for the other lanes that recomputes, from the same state and input, the same derivative and the
+    same |r_i|, |q_i|, and folds again a state already folded into their maxima, so nothing changes.
+    """
     for j in range(y.shape[0]):
         y[j, l] = 0.0
     for i in range(xix.shape[0]):
@@ -459,7 +467,7 @@ def _load(l, q, ag, off, xi, mgb, cd, fr, sc, cen, cg, y, kc, xix, xiy, lmgb, lc
     upper[l] = 0
     a1x[l] = ag[off[q], 0]
     a1y[l] = ag[off[q], 1]
-    rhs_lanes(y, a1x, a1y, xix, xiy, lmgb, lcd, lfr, lsc, kc, c, s, wk, has_fr, l, l + 1)
+    _rhs_lanes(y, a1x, a1y, xix, xiy, lmgb, lcd, lfr, lsc, kc, c, s, wk, has_fr, l + 1)
     _observe(y, kc, a1x, a1y, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, dmx, rmx, qmx, thm[0], rn, qn, mo[0],
-             l, l + 1)
+             l + 1)
     _impact(l, 0, lsc[7, l], mo[0], rn, qn, imp, bear, upper)
