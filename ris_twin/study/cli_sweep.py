@@ -21,7 +21,9 @@ log = logging.getLogger(__name__)
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the ``sweep`` options to ``parser`` (defaults: the thesis' 640-trial study)."""
     a = parser.add_argument
-    a("--motion", default="verteq2", help="verteq2 | file:PATH | dir:FOLDER (default verteq2)")
+    a("--motion", default="verteq2",
+      help="verteq2 | file:PATH | dir:FOLDER | set:NAME[:components=a|b|ab,normalise=fema-p695|none] "
+           "(default verteq2; sets: fema-p695-far-field, fema-p695-near-field)")
     a("--scales", type=_scales, default=DEFAULT_SCALES,
       help="START:STOP:STEP or a,b,c in %%, each in (0, 1000] as simulate's --scale (default 5:100:5)")
     a("--cabinets", default=DEFAULT_CABINETS, help="numbers of cabinets (default 1,2,4,8)")
@@ -35,6 +37,22 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     a("--preset", default=None, help="platform the grid varies (bowl, damping, mass; default single)")
     a("--damping", choices=["calibrated", "theoretical", "none", "rolling"], default=None,
       help="ball damping model, as simulate's --damping (default: the preset's)")
+    a("--after-impact", type=float, default=1.0, metavar="S",
+      help="stop a trial S s after its first impact, in [0, 60] (default 1; post-impact values are not "
+           "valid, thesis Ch. 5.5.1; statuses and break points do not depend on it)")
+    a("--full-run", action="store_true", help="run every trial to the record's end (no stop after impact)")
+    s = parser.add_argument_group("search (incremental dynamic analysis by hunt-and-fill, docs/ida.md)")
+    s.add_argument("--search", action="store_true",
+                   help="find each configuration's break points by hunt-and-fill instead of the --scales grid")
+    s.add_argument("--tolerance", type=float, default=0.5, help="final bracket width in %% of the record (default 0.5)")
+    s.add_argument("--scale-max", type=float, default=300.0, help="search ceiling in %% (default 300)")
+    s.add_argument("--hunt-first", type=float, default=10.0, help="first hunt scale in %% (default 10)")
+    s.add_argument("--hunt-step", type=float, default=10.0, help="first hunt step in %% (default 10)")
+    s.add_argument("--hunt-growth", type=float, default=5.0, help="hunt step growth per step in %% (default 5)")
+    s.add_argument("--fill-above", type=int, default=2,
+                   help="trials above the first impact looking for a resurrection (default 2)")
+    s.add_argument("--limit-states", default="impact,0.25,0.30,0.33",
+                   help="impact and acceleration limits in g (default impact,0.25,0.30,0.33: Ch. 5.5.2)")
     return parser
 
 
@@ -83,8 +101,12 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
             from ris_twin.study.errors import StudyError
 
             raise StudyError("--workers", args.workers, "must be >= 1")
+        after = _after_impact(args)
+        opts = _search_options(args, after) if args.search else None
         motions = load_motions(args.motion)
         base = _base_platform(getattr(args, "preset", None), getattr(args, "damping", None))
+        if opts is not None:
+            return _run_search_cli(args, motions, cabinets, eccs, directions, base, opts)
         total = len(motions) * len(scales) * len(cabinets) * len(eccs) * len(directions)
         with tqdm(total=total, unit="trial", desc="sweep", disable=None, file=sys.stderr) as bar:
             def progress(done: int, _total: int) -> None:
@@ -92,7 +114,8 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
                 bar.refresh()
 
             res = run_sweep(motions, scales, cabinets, eccs, directions, args.out, dt=args.dt,
-                            scheduler=args.scheduler, workers=args.workers, progress=progress, base=base)
+                            scheduler=args.scheduler, workers=args.workers, progress=progress, base=base,
+                            after_impact_s=after)
     except RisTwinError as exc:
         print(f"ris-twin sweep: error: {exc}", file=sys.stderr)  # noqa: T201
         return 2
@@ -100,7 +123,56 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
         print(f"ris-twin sweep: interrupted; finished trials are in {args.out}/partial.csv, "  # noqa: T201
               "rerun the same command to resume", file=sys.stderr)
         return 130
+    stop = "whole records" if after is None else f"each stopped {after:g} s after its impact"
     print(f"{len(res.results)} trials ({res.n_run} run, {res.n_skipped} resumed) in "  # noqa: T201
-          f"{res.wall_time_s:.1f} s -> {args.out}/results.csv, results.parquet, {len(res.figures)} figures")
+          f"{res.wall_time_s:.1f} s ({stop}) -> {args.out}/results.csv, results.parquet, {len(res.figures)} figures")
     print(res.curves.to_string(index=False))  # noqa: T201
+    return 0
+
+
+def _after_impact(args: argparse.Namespace) -> float | None:
+    """``--after-impact`` checked, or None with ``--full-run``."""
+    from ris_twin.study.errors import StudyError
+
+    if args.full_run:
+        return None
+    a = args.after_impact
+    if not (a == a and 0.0 <= a <= 60.0):
+        raise StudyError("--after-impact", a, "must be in [0, 60] s (or give --full-run)")
+    return float(a)
+
+
+def _search_options(args: argparse.Namespace, after: float | None):  # type: ignore[no-untyped-def]
+    from ris_twin.study.search import SearchOptions, parse_limit_states
+
+    return SearchOptions(tol=args.tolerance, first=args.hunt_first, step=args.hunt_step, growth=args.hunt_growth,
+                         scale_max=args.scale_max, fill_above=args.fill_above,
+                         states=parse_limit_states(args.limit_states), after_impact_s=after)
+
+
+def _run_search_cli(args: argparse.Namespace, motions, cabinets, eccs, directions, base, opts) -> int:  # type: ignore[no-untyped-def]
+    """``sweep --search``: the searched study (errors are caught by the caller)."""
+    from tqdm import tqdm
+
+    from ris_twin.study.ida import run_ida
+
+    total = len(motions) * len(cabinets) * len(eccs) * len(directions)
+    with tqdm(total=total, unit="config", desc="search", disable=None, file=sys.stderr) as bar:
+        def progress(done: int, _total: int) -> None:
+            bar.n = done
+            bar.refresh()
+
+        res = run_ida(motions, cabinets, eccs, directions, args.out, opts=opts, base=base, dt=args.dt,
+                      scheduler=args.scheduler, workers=args.workers, progress=progress)
+    caps = res.capacities
+    imp = caps[caps["limit_state"] == "impact"]
+    print(f"{total} configurations searched: {len(res.results)} trials ({res.n_run} run, "  # noqa: T201
+          f"{res.n_resumed} resumed) in {res.wall_time_s:.1f} s -> {args.out}/capacities.csv, results.csv, "
+          f"fragility.csv, {len(res.files)} files")
+    print(f"impact: {int(imp['censored'].sum())} censored above {opts.scale_max:g} %, "  # noqa: T201
+          f"{int(imp['resurrection'].sum())} with a resurrection; tolerance {opts.tol:g} %")
+    cols = ["motion", "n_cabinets", "ecc_m", "direction_deg", "capacity_scale", "safe_scale", "censored",
+            "resurrection", "n_trials"]
+    if len(motions) == 1:
+        print(imp[cols].to_string(index=False))  # noqa: T201
     return 0

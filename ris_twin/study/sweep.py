@@ -49,7 +49,8 @@ def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets
               eccs: Sequence[float], directions: Sequence[float], out_dir: str | Path, *,
               base: PlatformParams | None = None, dt: float = SWEEP_DT, scheduler: str = "local",
               workers: int | None = None, progress: Callable[[int, int], None] | None = None,
-              figures: bool = True, dask_processes: bool = True) -> SweepResult:
+              figures: bool = True, dask_processes: bool = True, after_impact_s: float | None = None,
+              engine: str = "lanes") -> SweepResult:
     """Run the full factorial sweep into ``out_dir``, resuming from ``out_dir/partial.csv``.
 
     Args:
@@ -60,6 +61,9 @@ def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets
         dt: integration step (s), default ``SWEEP_DT`` = 2 ms (verified against 1 ms, docs/study.md).
         scheduler: ``local``, ``dask-local:N`` or ``tcp://HOST:PORT``.
         progress: ``progress(done, total)`` after each finished trial (counting skipped ones).
+        after_impact_s: each trial stops this long after its first impact (None: the whole record;
+            statuses and break points do not depend on it, post-impact peaks do: Ch. 5.5.1).
+        engine: ``lanes`` (default) or ``batch`` (the per-trial engine, ``runner.run_trials``).
 
     Raises:
         StudyError: empty grid, bad dt, or duplicate motion names.
@@ -72,7 +76,7 @@ def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets
     base = base or PlatformParams()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    trials = build_trials(names, scales, cabinets, eccs, directions, dt)
+    trials = build_trials(names, scales, cabinets, eccs, directions, dt, after_impact_s)
     if not trials:
         raise StudyError("grid", 0, "the sweep has no trials")
     done = read_partial(out / PARTIAL_NAME)
@@ -93,7 +97,7 @@ def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets
                 progress(count[0], len(trials))
 
         n_run = run_trials(base, todo, data, on_row, scheduler=scheduler, workers=workers,
-                           dask_processes=dask_processes)
+                           dask_processes=dask_processes, engine=engine)
     wall = time.perf_counter() - start
     table = write_results([done[t.trial_id] for t in trials], out)
     curves = performance_curves(table)

@@ -23,13 +23,13 @@ def _args(parser: argparse.ArgumentParser, out: Path, *extra: str) -> argparse.N
 def counter(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Counts the trials actually simulated."""
     calls = [0]
-    real = runner.run_chunk
+    real = runner.evaluate
 
-    def counting(base, trials, ag, dt):  # type: ignore[no-untyped-def]
+    def counting(base, trials, motions, **kw):  # type: ignore[no-untyped-def]
         calls[0] += len(trials)
-        return real(base, trials, ag, dt)
+        return real(base, trials, motions, **kw)
 
-    monkeypatch.setattr(runner, "run_chunk", counting)
+    monkeypatch.setattr(runner, "evaluate", counting)
     return calls
 
 
