@@ -38,7 +38,9 @@ records with IM_c <= x. Beyond the largest observation, if that one is censored,
 
 **Bootstrap.** Records are resampled with replacement (``boot`` = 1000 times, seeded), each resample
 refitted; percentile intervals (``level`` = 90 %: 5-95 %) of theta, beta and, pointwise, of the curve.
-Resamples whose fit is not ``ok`` are dropped (``n_boot`` counts those kept).
+Resamples whose fit is not ``ok`` are dropped (``n_boot`` counts those kept). The generator is seeded by
+``seed`` and the configuration (not the limit state, nor the other configurations of the study), so
+all states of a configuration resample the same records.
 
 References:
     J. W. Baker (2015), Efficient analytical fragility function fitting using dynamic structural
@@ -343,8 +345,10 @@ def bootstrap_fits(im_obs: ArrayLike, censored: ArrayLike, boot: int, rng: np.ra
 
 
 def _seed(seed: int, key: tuple[object, ...]) -> np.random.Generator:
-    n, e, d, state = key
-    text = f"{int(str(n))}|{float(str(e))!r}|{float(str(d))!r}|{state}"
+    """One stream per configuration, shared by its limit states: they resample the same records (identical
+    capacities give identical intervals, and a state implied by another stays implied in every resample)."""
+    n, e, d = key[:3]
+    text = f"{int(str(n))}|{float(str(e))!r}|{float(str(d))!r}"
     return np.random.default_rng([seed, zlib.crc32(text.encode())])
 
 

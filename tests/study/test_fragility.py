@@ -96,6 +96,9 @@ def test_bootstrap_band_contains_the_true_curve_and_is_reproducible() -> None:
     assert at["p_lo"] < 0.5 < at["p_hi"]  # the true curve is 0.5 at its median
     assert (cv["p_lo"] <= cv["p"]).all() and (cv["p"] <= cv["p_hi"]).all()
     pd.testing.assert_frame_equal(tab, fragility_table(caps, "scale", boot=1000, seed=0))
+    both = fragility_table(pd.concat([caps, caps.assign(limit_state="a>0.30g")]), "scale", boot=1000, seed=0)
+    pd.testing.assert_frame_equal(both.drop(columns="limit_state").iloc[[0]], both.drop(columns="limit_state").iloc[[1]]
+                                  .reset_index(drop=True))  # a state equal to impact: the same resamples, intervals
     assert fragility_table(caps, "scale", boot=1000, seed=1).loc[0, "theta_lo"] != row["theta_lo"]
 
 
