@@ -43,10 +43,12 @@ from ris_twin.model.response import Response, accel_point_positions
 
 __all__ = ["DEFAULT_LANES", "LaneRun", "run_lanes", "run_lanes_detailed"]
 
-DEFAULT_LANES = 8
-"""Lanes per kernel call: the best of 4..64 measured by bench/bench_lanes.py on this machine (docs/lanes.md)."""
+DEFAULT_LANES = 32
+"""Lanes per kernel call: one thread steps 32 trials 3.8 x faster than one (8: 2.7 x, 16: 3.2 x; the
+per-loop set-up is shared by more lanes), and 32-64 were the fastest on the 640-trial study
+(bench/bench_lanes.py, docs/lanes.md)."""
 
-_MIN_CHUNK_LANES = 4  # a chunk holds at least this many lanes' worth of trials (refill needs a queue)
+_MIN_CHUNK = 16  # trials: a group is cut into chunks (one per thread task) of at least this many
 
 
 class LaneRun(NamedTuple):
@@ -173,7 +175,7 @@ def run_lanes_detailed(cases: Sequence[BatchCase], *, dt: float = 2e-3, stop_aft
         idx = sorted(idx, key=lambda i: -preps[i].steps)  # longest first: the queue's tail is short trials
         # about two chunks per worker over all groups (balance), each with a queue for its lanes
         k = round(2 * workers * sum(cost(i) for i in idx) / max(total, 1))
-        k = max(1, min(k, len(idx) // (_MIN_CHUNK_LANES * lanes)))
+        k = max(1, min(k, len(idx) // _MIN_CHUNK))
         chunks += [(h, idx[j::k]) for j in range(k)]
     chunks.sort(key=lambda ch: -sum(cost(i) for i in ch[1]))  # largest first on the pool
     if workers == 1 or len(chunks) <= 1:
