@@ -187,12 +187,17 @@ def _collect(rows: list[dict[str, Any]], caps: list[dict[str, Any]], rows_by: di
 
 
 def _fragility(caps: pd.DataFrame, out: Path, figures: bool) -> list[Path]:
-    from ris_twin.study.fragility import fragility_table, write_fragility
+    """The fragility tables of every IM, and the figures of scale and Sa(T_eff) from those tables
+    (read back, so the bootstrap runs once)."""
+    from ris_twin.study.fragility import write_fragility
 
     files = list(write_fragility(caps, out))
     if figures:
         from ris_twin.study.fragility_figures import write_fragility_figures
 
+        table = pd.read_parquet(out / "fragility.parquet")
+        curves = pd.read_parquet(out / "fragility_curves.parquet")
         for im in ("scale", "sa_g"):
-            files += write_fragility_figures(caps, fragility_table(caps, im), out, im)
+            files += write_fragility_figures(caps, table[table["im"] == im], out, im,
+                                             curves=curves[curves["im"] == im])
     return files
