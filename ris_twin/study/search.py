@@ -26,10 +26,10 @@ until every bracket is at most ``tol`` wide (default 0.5 % of the record's scale
 
 **Resurrection.** An IDA curve need not be monotone: a record scaled up can miss the lip it hit at a
 lower scale ("resurrection", Vamvatsikos & Cornell 2002, Sec. 5). After the brackets close, the
-search tests ``fill_above`` more scales above the first impact (the next hunt steps, capped at
-``scale_max``). If one of them does not impact, the configuration is flagged ``resurrection`` and
-the upper edge of that impact-free range is bisected to ``tol`` too: ``last_safe_scale`` is the
-largest scale tested without impact. Both are reported; the first impact stays the capacity, because
+search tests the ``fill_above`` hunt steps after the hunt's impact (capped at ``scale_max``). If
+one of them does not impact, the configuration is flagged ``resurrection``, the hunt goes on above
+it to the next impact (or the ceiling) and the upper edge of that impact-free range is bisected to
+``tol`` too: ``last_safe_scale`` is the largest scale tested without impact. Both are reported; the first impact stays the capacity, because
 a design must be safe at every lower intensity (the rule of ``curves.performance_curves`` on the grid).
 
 A state never reached up to ``scale_max`` is ``censored`` (its capacity is above the ceiling; the
@@ -211,18 +211,21 @@ class ConfigSearch:
                 widest, mid = hi - lo, 0.5 * (lo + hi)
         if mid is not None:
             return mid
-        _, hi = self.bracket(o.states[0])
+        impact = o.states[0]
+        _, hi = self.bracket(impact)
         if hi is None:
             return None
-        # fill above the first impact: the hunt steps after it (resurrection check)
-        after = [s for s in self._hunt if s > hi][: o.fill_above]
-        for s in after:
+        # fill above: the fill_above hunt steps after the hunt's own impact (resurrection check)
+        hunt_hit = min((s for s in self._hunt if s in self.obs and impact.reached(self.obs[s])), default=hi)
+        for s in [s for s in self._hunt if s > hunt_hit][: o.fill_above]:
             if s not in self.obs:
                 return s
         edge = self._upper_edge()
         if edge is not None:
             a, b = edge
-            if b is not None and b - a > o.tol:
+            if b is None:  # impact-free above the first impact: hunt on to the range's upper edge
+                return next((s for s in self._hunt if s > a and s not in self.obs), None)
+            if b - a > o.tol:
                 return 0.5 * (a + b)
         return None
 

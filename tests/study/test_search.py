@@ -70,6 +70,20 @@ def test_a_resurrection_is_found_flagged_and_its_upper_edge_bisected():
     assert 95.0 - opts.tol <= c["last_safe_scale"] < 95.0
 
 
+def test_after_a_resurrection_the_hunt_goes_on_to_the_next_impact():
+    # impact in 40-60 % and from 150 %: the fill (80, 110) is impact-free, the hunt goes on (145 safe,
+    # 185 impact) and the upper edge is bisected to 150 %
+    def ev(trials):  # type: ignore[no-untyped-def]
+        return [{"trial_id": t.trial_id, "scale": t.scale, "a_max_g": 0.1,
+                 "status": "impact" if (40.0 <= t.scale < 60.0 or t.scale >= 150.0) else "ok"} for t in trials]
+
+    opts = SearchOptions()
+    _rows, caps = run_search([("rec", 1, 0.0, 90.0)], ev, opts, 0.002)
+    c = caps[0]
+    assert c["resurrection"] and 40.0 <= c["capacity_scale"] <= 40.0 + opts.tol
+    assert 150.0 - opts.tol <= c["last_safe_scale"] < 150.0
+
+
 def test_an_impact_window_between_two_hunt_steps_is_missed_without_other_trials():
     # the limit of any search (documented in docs/ida.md): impact-only, the hunt steps over the
     # 67.3-75 % impact window (55 safe, 80 safe, 110 impact) and the bracket closes on 95 %; above,
