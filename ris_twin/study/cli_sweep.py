@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 
 from ris_twin import limits
@@ -137,7 +138,7 @@ def _after_impact(args: argparse.Namespace) -> float | None:
     if args.full_run:
         return None
     a = args.after_impact
-    if not (a == a and 0.0 <= a <= 60.0):
+    if not (math.isfinite(a) and 0.0 <= a <= 60.0):
         raise StudyError("--after-impact", a, "must be in [0, 60] s (or give --full-run)")
     return float(a)
 
