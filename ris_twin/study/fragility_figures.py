@@ -51,6 +51,15 @@ def _plt():  # type: ignore[no-untyped-def]
     return plt
 
 
+def _finish(plt, fig, path: Path, title: str) -> Path:  # type: ignore[no-untyped-def]
+    """Title, layout, save (110 dpi) and close ``fig``; returns ``path``."""
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _colours(n: int) -> list[tuple[float, float, float, float]]:
     import matplotlib
 
@@ -106,12 +115,8 @@ def fragility_figure(capacities: pd.DataFrame, curves: pd.DataFrame, im: str, di
             if r == len(states) - 1:
                 ax.set_xlabel(IM_LABELS[im], fontsize=8)
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(title or f"fragility, {direction_label(direction)} (line: lognormal MLE, band: 90 % bootstrap, "
-                          "steps: records)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(plt, fig, path, title or f"fragility, {direction_label(direction)} (line: lognormal MLE, "
+                   "band: 90 % bootstrap, steps: records)")
 
 
 def comparison_figure(capacities: pd.DataFrame, table: pd.DataFrame, im: str, direction: float, path: Path,
@@ -148,12 +153,8 @@ def comparison_figure(capacities: pd.DataFrame, table: pd.DataFrame, im: str, di
         ax.set_title(f"({letter})", loc="left", fontsize=9)
     if im == "scale":
         b.yaxis.set_tick_params(labelleft=True)
-    fig.suptitle(title or f"performance curve over records vs fragility median, {direction_label(direction)}\n"
-                          "(open triangle: the median is a lower bound, censored records)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(plt, fig, path, title or f"performance curve over records vs fragility median, "
+                   f"{direction_label(direction)}\n(open triangle: the median is a lower bound, censored records)")
 
 
 def write_fragility_figures(capacities: pd.DataFrame, table: pd.DataFrame, out_dir: Path, im: str, *,
