@@ -158,8 +158,9 @@ def _run_search_cli(args: argparse.Namespace, motions, cabinets, eccs, direction
     from ris_twin.study.ida import run_ida
 
     total = len(motions) * len(cabinets) * len(eccs) * len(directions)
-    with tqdm(total=total, unit="config", desc="search", disable=None, file=sys.stderr) as bar:
-        def progress(done: int, _total: int) -> None:
+    with tqdm(total=total * 14, unit="trial", desc="search", disable=None, file=sys.stderr) as bar:
+        def progress(done: int, estimate: int) -> None:  # the total is re-estimated as the searches go
+            bar.total = max(estimate, done)
             bar.n = done
             bar.refresh()
 

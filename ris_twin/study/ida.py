@@ -98,7 +98,9 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
         cabinets, eccs (m), directions (deg): the configurations' other factors.
         opts: the search (tolerance, hunt, ceiling, limit states, stop after impact).
         scheduler: ``local``, ``dask-local:N`` or ``tcp://HOST:PORT``.
-        progress: ``progress(configurations done, total)``.
+        progress: ``progress(trials so far, estimated total)``: locally after every round (the total
+            is the trials so far plus ``ConfigSearch.remaining`` of the searches still open), on Dask
+            when a task ends (the rest estimated from the finished configurations' mean).
 
     Raises:
         StudyError: no configuration, duplicate record names, bad dt or scheduler.
@@ -122,8 +124,6 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
     n_run = [0]
     caps_by_config: dict[Config, list[dict[str, Any]]] = {}
     rows_by_config: dict[Config, list[dict[str, Any]]] = {}
-    if progress:
-        progress(0, len(configs))
     start = time.perf_counter()
     with PartialLog(out / PARTIAL_NAME) as plog:
         def logged(row: dict[str, Any]) -> None:
@@ -131,14 +131,9 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
                 plog.append(row)
                 n_run[0] += 1
 
-        def finished(caps: list[dict[str, Any]]) -> None:
-            done[0] += 1
-            if progress:
-                progress(done[0], len(configs))
-
         if kind == "local":
             rows, caps = run_search(configs, lambda ts: evaluate(base, ts, data, workers=workers), opts, dt,
-                                    cache=cache, on_row=logged, on_config=finished)
+                                    cache=cache, on_row=logged, on_round=progress)
             _collect(rows, caps, rows_by_config, caps_by_config)
         else:
             groups = _groups(configs)
@@ -158,8 +153,10 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
                     for r in rows:
                         logged(r)
                     _collect(rows, caps, rows_by_config, caps_by_config)
-                    for _ in range(len(caps) // len(opts.states)):
-                        finished([])
+                    done[0] += len(caps) // len(opts.states)
+                    n_rows = sum(len(v) for v in rows_by_config.values())
+                    if progress:
+                        progress(n_rows, round(n_rows * len(configs) / done[0]))
     wall = time.perf_counter() - start
     all_rows = [r for c in configs for r in rows_by_config[c]]
     table = write_results(all_rows, out)

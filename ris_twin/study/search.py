@@ -229,6 +229,22 @@ class ConfigSearch:
                 return 0.5 * (a + b)
         return None
 
+    def remaining(self) -> int:
+        """An estimate of the trials this search still needs (for a progress bar's ETA, never for
+        the search itself): the bisections of the open brackets, the fill above the impact and, while
+        hunting, one more hunt step with the bisection of its bracket."""
+        o = self.opts
+
+        def halvings(width: float) -> int:
+            return max(0, math.ceil(math.log2(width / o.tol))) if width > o.tol else 0
+
+        if self._hunting:
+            return 1 + halvings(o.step + o.growth * len(self.obs)) + o.fill_above
+        open_brackets = {self.bracket(state) for state in o.states}  # states with one bracket bisect together
+        need = sum(halvings(hi - lo) for lo, hi in open_brackets if hi is not None)
+        _, hi = self.bracket(o.states[0])
+        return need + (0 if hi is None else max(0, o.fill_above - sum(1 for s in self.obs if s > hi)))
+
     def observe(self, scale: float, row: Mapping[str, Any]) -> None:
         """Record the result ``row`` of the trial at ``scale``; the hunt ends at its first impact."""
         self.obs[float(scale)] = dict(row)
@@ -265,6 +281,7 @@ def run_search(configs: Iterable[tuple[str, int, float, float]], evaluate: Evalu
                dt: float, *, cache: Mapping[str, Mapping[str, Any]] | None = None,
                on_row: Callable[[dict[str, Any]], None] | None = None,
                on_config: Callable[[list[dict[str, Any]]], None] | None = None,
+               on_round: Callable[[int, int], None] | None = None,
                ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Search every configuration in lockstep: each round tests one scale of every active one.
 
@@ -277,6 +294,8 @@ def run_search(configs: Iterable[tuple[str, int, float, float]], evaluate: Evalu
         cache: finished rows by trial id (a resumed ``partial.csv``); used instead of running.
         on_row: called with every newly run row (the resume log).
         on_config: called with a configuration's capacity rows when its search ends.
+        on_round: called after every round with (trials so far, their number plus an estimate of
+            the trials still to come, :meth:`ConfigSearch.remaining`): the progress bar's total.
 
     Returns:
         (every trial row of the searches, in order of configuration then scale; the capacity rows).
@@ -310,6 +329,9 @@ def run_search(configs: Iterable[tuple[str, int, float, float]], evaluate: Evalu
                 if on_row:
                     on_row(row)
         active = still
+        if on_round:
+            so_far = sum(len(x.obs) for x in searches)
+            on_round(so_far, so_far + sum(x.remaining() for x in active))
     trial_rows = [r for srch in searches for _s, r in sorted(srch.obs.items())]
     caps = [c for srch in searches for c in srch.capacities()]
     return trial_rows, caps

@@ -139,3 +139,16 @@ def test_limit_states_are_sorted_and_named():
 def test_search_options_are_checked(kw, option):
     with pytest.raises(StudyError, match=option):
         SearchOptions(**kw)
+
+
+def test_the_progress_estimate_converges_on_the_trials_run():
+    opts = SearchOptions(states=STATES)
+    seen: list[tuple[int, int]] = []
+    rows, _caps = run_search([("a", 1, 0.0, 90.0), ("b", 2, 0.12, 0.0)], synthetic(threshold=41.0), opts, 0.002,
+                             on_round=lambda done, total: seen.append((done, total)))
+    assert seen[-1] == (len(rows), len(rows))
+    assert all(total >= done for done, total in seen)
+    assert [d for d, _t in seen] == sorted(d for d, _t in seen)
+    # half-way through, the estimate is within a factor 2 of the truth
+    mid = seen[len(seen) // 2]
+    assert 0.5 * len(rows) <= mid[1] <= 2.0 * len(rows)
