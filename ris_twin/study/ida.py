@@ -3,8 +3,9 @@ fragility, locally or on Dask, resumable.
 
 ``run_ida`` runs :func:`ris_twin.study.search.run_search` over the configurations (record x N x e x
 direction). Locally all configurations search in lockstep, each round one lane-kernel call on all
-cores. On Dask the configurations are cut into groups of :data:`GROUP` (same record first), one
-task each, searched the same way on one worker thread. A configuration's trials and result do not
+cores. On Dask the configurations (in record order) are cut into about two groups per worker
+thread, of :data:`GROUP_MIN` to :data:`GROUP_MAX` configurations: one task each, searched the same
+way on one worker thread (a group wide enough to fill the kernel's lanes). A configuration's trials and result do not
 depend on its group (``search`` module docstring), so local and Dask give the same bits.
 
 Every trial run is appended to ``partial.csv`` (locally as it finishes; from Dask when its task
@@ -13,6 +14,7 @@ ends); a rerun of the same command feeds them back to the searches instead of ru
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,12 +32,13 @@ from ris_twin.study.runner import _dask_client, evaluate, parse_scheduler
 from ris_twin.study.search import CAPACITY_COLUMNS, SearchOptions, run_search
 from ris_twin.study.store import PARTIAL_NAME, PartialLog, read_partial, write_results
 
-__all__ = ["IdaResult", "run_ida", "search_group", "GROUP"]
+__all__ = ["IdaResult", "run_ida", "search_group", "GROUP_MIN", "GROUP_MAX"]
 
 log = logging.getLogger(__name__)
 
-GROUP = 16
-"""Configurations per Dask task (searched in lockstep on one worker thread)."""
+GROUP_MIN, GROUP_MAX = 8, 128
+"""Configurations per Dask task (searched in lockstep on one worker thread): few enough for two tasks
+per worker thread, many enough to fill the lanes (32 per kernel call, one call per N and step)."""
 
 Config = tuple[str, int, float, float]
 
@@ -73,11 +76,10 @@ def search_group(base: PlatformParams, configs: Sequence[Config], motions: Mappi
     return run_search(configs, ev, opts, dt, cache=cache)
 
 
-def _groups(configs: Sequence[Config]) -> list[list[Config]]:
-    by_motion: dict[str, list[Config]] = {}
-    for c in configs:
-        by_motion.setdefault(c[0], []).append(c)
-    return [cs[i:i + GROUP] for cs in by_motion.values() for i in range(0, len(cs), GROUP)]
+def _groups(configs: Sequence[Config], threads: int) -> list[list[Config]]:
+    """Consecutive groups (records stay together where they can) of GROUP_MIN..GROUP_MAX configurations."""
+    size = max(GROUP_MIN, min(GROUP_MAX, math.ceil(len(configs) / (2 * max(threads, 1)))))
+    return [list(configs[i:i + size]) for i in range(0, len(configs), size)]
 
 
 def _intensities(motions: Sequence[GroundMotion], base: PlatformParams) -> pd.DataFrame:
@@ -136,16 +138,16 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
                                     cache=cache, on_row=logged, on_round=progress)
             _collect(rows, caps, rows_by_config, caps_by_config)
         else:
-            groups = _groups(configs)
             with _dask_client(kind, _arg, dask_processes) as client:
+                groups = _groups(configs, sum(client.nthreads().values()))
                 from dask.distributed import as_completed as dask_completed
 
                 scattered = {name: client.scatter(data[name][0], broadcast=True) for name in data}
                 futs = []
                 for g in groups:
                     sub = {c[0]: (scattered[c[0]], data[c[0]][1]) for c in g}
-                    pre = f"{g[0][0]}|"
-                    sub_cache = {k: v for k, v in cache.items() if k.startswith(pre)}
+                    names = {c[0] for c in g}
+                    sub_cache = {k: v for k, v in cache.items() if k.split("|", 1)[0] in names}
                     futs.append(client.submit(search_group, base, g, sub, opts, dt, sub_cache, pure=False))
                 log.info("submitted %d Dask tasks (%d configurations) to %s", len(futs), len(configs), scheduler)
                 for f in dask_completed(futs):
