@@ -304,7 +304,8 @@ def _sweep_pga_first(run):  # type: ignore[no-untyped-def]
             scales, motions = parse_scales(args.scales), load_motions(args.motion)
         except RisTwinError:
             return int(run(args))
-        if any(refuse_pga(args, m, "--scales", [max(scales)]) for m in motions):
+        top = ("--scale-max", [args.scale_max]) if getattr(args, "search", False) else ("--scales", [max(scales)])
+        if any(refuse_pga(args, m, *top) for m in motions):
             return 2
         return int(run(args))
 

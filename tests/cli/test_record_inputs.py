@@ -74,6 +74,14 @@ def test_a_scaled_pga_above_10_g_is_refused_without_force(tmp_path: Path, comman
     assert not (tmp_path / "o").exists()
 
 
+def test_a_search_is_checked_at_its_ceiling(tmp_path: Path) -> None:
+    rec = _record(tmp_path / "big.csv", 4.0 * 9.80665)  # 4 g at 100 %: 12 g at the 300 % ceiling
+    r = ris_twin("sweep", "--search", "--motion", f"file:{rec}", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2, r.stderr
+    _one_line(r, "sweep", "error", r"^ris-twin sweep: error: --scale-max 300: the scaled PGA would be 12 g .*--force")
+    assert not (tmp_path / "o").exists()
+
+
 def test_force_runs_it(tmp_path: Path) -> None:
     rec = _record(tmp_path / "big.csv", 12.0 * 9.80665)
     r = ris_twin("simulate", "--motion", f"file:{rec}", "--force", "--quiet", "--duration", "1")
