@@ -307,6 +307,7 @@ def _sweep_pga_first(run):  # type: ignore[no-untyped-def]
         top = ("--scale-max", [args.scale_max]) if getattr(args, "search", False) else ("--scales", [max(scales)])
         if any(refuse_pga(args, m, *top) for m in motions):
             return 2
+        args.loaded_motions = motions  # the sweep takes them instead of loading the records again
         return int(run(args))
 
     return checked

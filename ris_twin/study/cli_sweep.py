@@ -104,7 +104,7 @@ def run_sweep_cli(args: argparse.Namespace) -> int:
             raise StudyError("--workers", args.workers, "must be >= 1")
         after = _after_impact(args)
         opts = _search_options(args, after) if args.search else None
-        motions = load_motions(args.motion)
+        motions = getattr(args, "loaded_motions", None) or load_motions(args.motion)
         base = _base_platform(getattr(args, "preset", None), getattr(args, "damping", None))
         if opts is not None:
             return _run_search_cli(args, motions, cabinets, eccs, directions, base, opts)
