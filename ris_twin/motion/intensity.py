@@ -40,7 +40,7 @@ import numpy as np
 
 from ris_twin.motion.errors import MotionError
 from ris_twin.motion.ground_motion import G, GroundMotion
-from ris_twin.motion.recordset import RECORD_SETS, SOURCE_PREFIX, record_set_table
+from ris_twin.motion.recordset import NORMALISED_SUFFIX, RECORD_SETS, SOURCE_PREFIX, record_set_table
 from ris_twin.motion.spectrum import psa_g
 
 if TYPE_CHECKING:
@@ -176,6 +176,7 @@ def record_intensities(motions: Sequence[GroundMotion], params: PlatformParams, 
         row: dict[str, Any] = {"name": m.name, "pga_g": pga_g(m), "pgv_m_s": pgv_m_s(m),
                                "sa_g": sa_g(m, t_eff, damping), "t_eff_s": t_eff, "damping": damping}
         if m.source.startswith(SOURCE_PREFIX):
-            row.update({k: v for k, v in meta.get(m.name, {}).items() if k not in row})
+            row.update({k: v for k, v in meta.get(m.name.removesuffix(NORMALISED_SUFFIX), {}).items()
+                        if k not in row})
         rows.append(row)
     return pd.DataFrame(rows)

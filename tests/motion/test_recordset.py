@@ -89,7 +89,7 @@ def test_normalised_is_the_files_normalized_acceleration() -> None:
         file_norm = _file_series("farfield.hdf5", int(row["record"]), str(row["component"]), "NormalizedAcceleration")
         np.testing.assert_allclose(m.ag, file_norm * G, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(m.ag, r.ag * row["normalisation_factor"], rtol=1e-12, atol=1e-15)
-        assert m.name == r.name and "NM = " in m.source and "as recorded" in r.source
+        assert m.name == r.name + "_NM" and "NM = " in m.source and "as recorded" in r.source
 
 
 @needs_fema
