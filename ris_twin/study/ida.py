@@ -30,7 +30,7 @@ from ris_twin.study.curves import performance_curves
 from ris_twin.study.errors import StudyError
 from ris_twin.study.runner import _dask_client, evaluate, parse_scheduler
 from ris_twin.study.search import CAPACITY_COLUMNS, SearchOptions, run_search
-from ris_twin.study.store import PARTIAL_NAME, PartialLog, read_partial, write_results
+from ris_twin.study.store import PARTIAL_NAME, PartialLog, check_platform, read_partial, write_results
 
 __all__ = ["IdaResult", "run_ida", "search_group", "GROUP_MIN", "GROUP_MAX"]
 
@@ -120,6 +120,7 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
                              for d in directions]
     if not configs:
         raise StudyError("grid", 0, "the study has no configuration")
+    check_platform(out, base)
     cache = read_partial(out / PARTIAL_NAME)
     data = {m.name: (np.asarray(m.ag, dtype=np.float64), m.dt) for m in motions}
     done = [0]

@@ -17,9 +17,11 @@ import pandas as pd
 from ris_twin.study.errors import StudyError
 from ris_twin.study.runner import RESULT_COLUMNS
 
-__all__ = ["PartialLog", "read_partial", "write_results", "PARTIAL_NAME"]
+__all__ = ["PartialLog", "read_partial", "write_results", "check_platform", "PARTIAL_NAME", "PLATFORM_NAME"]
 
 PARTIAL_NAME = "partial.csv"
+PLATFORM_NAME = "platform.json"
+_NOT_PLATFORM = {"source", "name", "description", "n_cabinets", "ecc_x", "ecc_y"}  # labels, or set per trial
 _DTYPES = {"scale": float, "n_cabinets": int, "ecc_m": float, "direction_deg": float, "dt": float,
            "a_max_g": float, "a_max_cg_g": float, "d_max_m": float, "theta_max_rad": float}
 
@@ -107,6 +109,49 @@ class PartialLog:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _physics(obj: Any) -> Any:
+    """The platform's fields that decide a trial's numbers (labels and the per-trial N and e removed)."""
+    if isinstance(obj, dict):
+        return {k: _physics(v) for k, v in sorted(obj.items()) if k not in _NOT_PLATFORM}
+    return obj
+
+
+def check_platform(out_dir: Path, base: Any) -> None:
+    """Refuse to resume ``out_dir`` for another platform; write ``platform.json`` on a first run.
+
+    The resume log keys trials by record, scale, N, e, direction, step and stop rule, not by the
+    platform the grid varies (bowl, damping, mass): resuming a folder of another ``--preset`` or
+    ``--damping`` would silently take its results. ``platform.json`` keeps the platform's physics.
+
+    Raises:
+        StudyError: the folder's platform differs (names the first differing field and both values).
+    """
+    import dataclasses
+    import json
+
+    now = _physics(dataclasses.asdict(base))
+    path = out_dir / PLATFORM_NAME
+    if path.is_file():
+        try:
+            was = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            was = None
+        if was != json.loads(json.dumps(now)):
+            field, a, b = _first_difference(was, now)
+            raise StudyError(str(out_dir), field, f"holds a study of another platform ({field}: {a!r} there, "
+                                                  f"{b!r} now); use a fresh --out, or the same --preset/--damping")
+        return
+    path.write_text(json.dumps(now, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+
+
+def _first_difference(a: Any, b: Any, where: str = "platform") -> tuple[str, Any, Any]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if a.get(k) != b.get(k):
+                return _first_difference(a.get(k), b.get(k), f"{where}.{k}")
+    return where, a, b
 
 
 def write_results(rows: list[dict[str, Any]], out_dir: Path) -> pd.DataFrame:

@@ -17,7 +17,7 @@ from ris_twin.study.curves import performance_curves
 from ris_twin.study.errors import StudyError
 from ris_twin.study.grid import SWEEP_DT, build_trials
 from ris_twin.study.runner import run_trials
-from ris_twin.study.store import PARTIAL_NAME, PartialLog, read_partial, write_results
+from ris_twin.study.store import PARTIAL_NAME, PartialLog, check_platform, read_partial, write_results
 
 __all__ = ["SweepResult", "run_sweep"]
 
@@ -79,6 +79,7 @@ def run_sweep(motions: Sequence[GroundMotion], scales: Sequence[float], cabinets
     trials = build_trials(names, scales, cabinets, eccs, directions, dt, after_impact_s)
     if not trials:
         raise StudyError("grid", 0, "the sweep has no trials")
+    check_platform(out, base)
     done = read_partial(out / PARTIAL_NAME)
     todo = [t for t in trials if t.trial_id not in done]
     n_skip = len(trials) - len(todo)

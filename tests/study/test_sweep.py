@@ -150,3 +150,17 @@ def test_a_trial_decided_by_the_upper_bowl() -> None:
     tr = simulate(p, Excitation(m.dt, table_components(np.asarray(m.ag), 60.0, 90.0)), solver="realtime", dt=0.002)
     lip = lip_offsets(tr.states, bearing_positions(p))
     assert lip.r.max() < p.bowl.r_max < lip.q.max()
+
+
+def test_a_folder_of_another_platform_is_not_resumed(sweep_parser: argparse.ArgumentParser, short_records: Path,
+                                                     tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sw"
+    base = ["--motion", f"file:{short_records / 'rec_a.csv'}", "--scales", "30", "--cabinets", "1", "--ecc", "0",
+            "--directions", "0"]
+    assert run_sweep_cli(_args(sweep_parser, out, *base)) == 0
+    assert (out / "platform.json").is_file()
+    capsys.readouterr()
+    assert run_sweep_cli(_args(sweep_parser, out, *base, "--preset", "single_damped")) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "holds a study of another platform (platform.bowl.r_star" in err
+    assert run_sweep_cli(_args(sweep_parser, out, *base, "--preset", "single")) == 0  # the same physics
