@@ -180,6 +180,23 @@ def _rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, nl
 
 
 @njit
+def _point_accel(bx, by, dd, w2, cc, sn, px, py):  # type: ignore[no-untyped-def]
+    """|eq 5.6| at the top-frame point (px, py): (bx, by) = u_g'' + u'', dd = theta'', w2 = theta'^2,
+    (cc, sn) = cos, sin theta; the operations in the order of ``response.cabinet_accelerations``."""
+    rcx = cc * px - sn * py
+    rcy = sn * px + cc * py
+    ax = bx - dd * rcy - w2 * rcx
+    ay = by + dd * rcx - w2 * rcy
+    return math.sqrt(ax * ax + ay * ay)
+
+
+@njit
+def _peak(m, a):  # type: ignore[no-untyped-def]
+    """The running maximum: ``a`` if it is larger, or NaN; a NaN once seen stays (as NumPy's max)."""
+    return a if (not a <= m and m == m) else m
+
+
+@njit
 def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, dmx, rmx, qmx, thm, rn, qn, mo,
              nl):  # type: ignore[no-untyped-def]
     """Fold the current state of lanes [0, nl) into their peaks (eqs 5.6-5.8, |r_i|, |q_i|, |theta|).
@@ -199,27 +216,10 @@ def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, d
             w2 = w * w
             bx = agx[l] + kc[3, l]
             by = agy[l] + kc[4, l]
-            rcx = cc * cenx[j, l] - sn * ceny[j, l]
-            rcy = sn * cenx[j, l] + cc * ceny[j, l]
-            ax = bx - dd * rcy - w2 * rcx
-            ay = by + dd * rcx - w2 * rcy
-            a = math.sqrt(ax * ax + ay * ay)
-            m = acen[j, l]
-            if not a <= m and m == m:
-                acen[j, l] = a
-            rcx = cc * cgx[j, l] - sn * cgy[j, l]
-            rcy = sn * cgx[j, l] + cc * cgy[j, l]
-            ax = bx - dd * rcy - w2 * rcx
-            ay = by + dd * rcx - w2 * rcy
-            a = math.sqrt(ax * ax + ay * ay)
-            m = acg[j, l]
-            if not a <= m and m == m:
-                acg[j, l] = a
+            acen[j, l] = _peak(acen[j, l], _point_accel(bx, by, dd, w2, cc, sn, cenx[j, l], ceny[j, l]))
+            acg[j, l] = _peak(acg[j, l], _point_accel(bx, by, dd, w2, cc, sn, cgx[j, l], cgy[j, l]))
     for l in range(nl):
-        a = abs(y[2, l])
-        m = thm[l]
-        if not a <= m and m == m:
-            thm[l] = a
+        thm[l] = _peak(thm[l], abs(y[2, l]))
         mo[l] = 0.0
     for i in range(n):
         jx = 6 + 2 * i
@@ -238,15 +238,9 @@ def _observe(y, kc, agx, agy, c, s, xix, xiy, cenx, ceny, cgx, cgy, acen, acg, d
             d = math.sqrt(px * px + py * py)
             r = math.sqrt(rx * rx + ry * ry)
             q = math.sqrt(qx * qx + qy * qy)
-            m = dmx[i, l]
-            if not d <= m and m == m:
-                dmx[i, l] = d
-            m = rmx[i, l]
-            if not r <= m and m == m:
-                rmx[i, l] = r
-            m = qmx[i, l]
-            if not q <= m and m == m:
-                qmx[i, l] = q
+            dmx[i, l] = _peak(dmx[i, l], d)
+            rmx[i, l] = _peak(rmx[i, l], r)
+            qmx[i, l] = _peak(qmx[i, l], q)
             rn[i, l] = r
             qn[i, l] = q
             off = r if r >= q else q
