@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from ris_twin._jit import njit
+from ris_twin.model._kernels import _g_over_r  # the bowl gradient eq 4.13, one definition for both kernels
 
 __all__ = ["lanes_run", "BOWL_TIE_M"]
 
@@ -101,22 +102,8 @@ def _rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, nl
             sl = sc[6, l]
             rm = sc[7, l]
             s1 = sc[8, l]
-            rr = math.sqrt(rx * rx + ry * ry)
-            if rr <= rs:
-                g1 = 1.0 / math.sqrt(R * R - rr * rr)
-            elif rr <= rm:
-                g1 = sl / rr
-            else:
-                g1 = (s1 * (rr - rm) + sl) / rr
-            rq = math.sqrt(qx * qx + qy * qy)
-            if rq <= rs:
-                g2 = 1.0 / math.sqrt(R * R - rq * rq)
-            elif rq <= rm:
-                g2 = sl / rq
-            else:
-                g2 = (s1 * (rq - rm) + sl) / rq
-            gl = mgb[i, l] * g1
-            gu = mgb[i, l] * g2
+            gl = mgb[i, l] * _g_over_r(math.sqrt(rx * rx + ry * ry), R, rs, sl, rm, s1)
+            gu = mgb[i, l] * _g_over_r(math.sqrt(qx * qx + qy * qy), R, rs, sl, rm, s1)
             Fx = cd[i, l] * drx + gl * rx + gu * qx
             Fy = cd[i, l] * dry + gl * ry + gu * qy
             wk[_GX, l] = Fx  # a branch on has_fr here would keep the loop from vectorising
