@@ -130,8 +130,13 @@ def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                 p.kill()
 
 
-def test_dask_cluster_of_processes_gives_the_local_bits(local_run, records, dask_cluster: str, tmp_path: Path):
+def test_dask_cluster_of_processes_gives_the_local_bits(local_run, records, dask_cluster: str, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch):
     _out, res = local_run
+    from ris_twin.study import ida
+
+    monkeypatch.setattr(ida, "GROUP_MIN", 2)  # 4 tasks of 2 configurations: configurations split across workers
+    assert len(ida._groups([("r", 1, 0.0, 90.0)] * 8, 2)) == 4
     remote = run_ida(records, [1, 2], [0.0, 0.24], [90.0], tmp_path, opts=OPTS, scheduler=dask_cluster,
                      figures=False)
     pd.testing.assert_frame_equal(remote.capacities, res.capacities, check_exact=True)
