@@ -158,6 +158,8 @@ def _run_search_cli(args: argparse.Namespace, motions, cabinets, eccs, direction
     from ris_twin.study.ida import run_ida
 
     total = len(motions) * len(cabinets) * len(eccs) * len(directions)
+    # the bar's first total, until the first round's estimate (ConfigSearch.remaining) replaces it: the
+    # searches measured 12 (default study) and 14.7 (far-field set) trials per configuration
     with tqdm(total=total * 14, unit="trial", desc="search", disable=None, file=sys.stderr) as bar:
         def progress(done: int, estimate: int) -> None:  # the total is re-estimated as the searches go
             bar.total = max(estimate, done)

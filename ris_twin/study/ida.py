@@ -82,12 +82,6 @@ def _groups(configs: Sequence[Config], threads: int) -> list[list[Config]]:
     return [list(configs[i:i + size]) for i in range(0, len(configs), size)]
 
 
-def _intensities(motions: Sequence[GroundMotion], base: PlatformParams) -> pd.DataFrame:
-    from ris_twin.motion.intensity import record_intensities
-
-    return record_intensities(list(motions), base)
-
-
 def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequence[float],
             directions: Sequence[float], out_dir: str | Path, *, opts: SearchOptions,
             base: PlatformParams | None = None, dt: float = 2e-3, scheduler: str = "local",
@@ -164,7 +158,9 @@ def run_ida(motions: Sequence[GroundMotion], cabinets: Sequence[int], eccs: Sequ
     all_rows = [r for c in configs for r in rows_by_config[c]]
     table = write_results(all_rows, out)
     caps_df = pd.DataFrame([r for c in configs for r in caps_by_config[c]], columns=CAPACITY_COLUMNS)
-    ims = _intensities(motions, base)
+    from ris_twin.motion.intensity import record_intensities
+
+    ims = record_intensities(list(motions), base)
     ims.to_csv(out / "record_intensities.csv", index=False)
     caps_df = caps_df.merge(ims[["name", "pga_g", "sa_g", "t_eff_s"]].rename(columns={"name": "motion"}),
                             on="motion", how="left")
