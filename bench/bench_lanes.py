@@ -53,7 +53,7 @@ def _asm_report() -> None:
     y = rng.normal(0, 0.01, (ns, L))
     opts = {"cache": False, "nogil": True, "fastmath": False, "error_model": "numpy"}
     rhs = numba.njit(**opts)(_lanes._rhs_lanes.py_func)
-    rhs(y, z(L), z(L), z((n, L)), z((n, L)), z((n, L)), z((n, L)), z((n, L)), np.ones((10, L)), z((ns, L)), z(L),
+    rhs(y, z(L), z(L), z((n, L)), z((n, L)), z((n, L)), z((n, L)), z((n, L)), np.ones((12, L)), z((ns, L)), z(L),
         z(L), z((8, L)), False, L)
     obs = numba.njit(**opts)(_lanes._observe.py_func)
     obs(y, y, z(L), z(L), z(L), z(L), z((n, L)), z((n, L)), *(z((1, L)) for _ in range(6)), z((n, L)), z((n, L)),

@@ -12,10 +12,12 @@ The model arrays are passed explicitly (numba cannot take dataclasses):
 * ``cd``  (n,)   ball damping c_i (N s/m)
 * ``fr``  (n,)   rolling-resistance force amplitude mu_i W_i of each ball (N); zero except for the
   ``rolling`` damping model (elastomer-lined dishes, docs/damping.md)
-* ``sc``  (10,)  [M, I_G, e_x, e_y, R, r*, s, r_max, s1, v_reg]
+* ``sc``  (12,)  [M, I_G, e_x, e_y, R, r*, s, r_max, s1, v_reg, a_x, a_y]; (a_x, a_y) =
+  (sqrt(kappa), 1/sqrt(kappa)) scale the rolling resistance along X_t and Y_t (``DampingParams.anisotropy``)
 
-The damping force of ball i is ``f^d_i = c_i v_i + fr_i tanh(|v_i|/v_reg) v_i/|v_i|`` with
-``v_i = dr_i/dt``: viscous plus a rate-independent rolling resistance, regularised by the tanh so the
+The damping force of ball i is ``f^d_i = c_i v_i + fr_i tanh(|v_i|/v_reg) A v_i/|v_i|`` with
+``v_i = dr_i/dt`` and ``A = diag(a_x, a_y)`` (the identity for an isotropic liner; multiplying by 1.0 is
+exact, so the isotropic results are bit-identical to those before A existed): viscous plus a rate-independent rolling resistance, regularised by the tanh so the
 right-hand side is smooth (it is an analytic function of v_i: ``tanh(x)/x`` is even in x). The
 rolling term is evaluated only where ``fr_i > 0``, so the other damping models run the same
 floating-point operations as before it existed (bit-identical results).
@@ -35,7 +37,7 @@ from ris_twin._jit import HAVE_NUMBA, njit
 
 __all__ = ["rhs_into", "rk4_block", "rhs_many", "rhs_ref", "rk4_block_ref", "HAVE_NUMBA", "SC_FIELDS"]
 
-SC_FIELDS = ("M", "I_G", "e_x", "e_y", "R", "r_star", "s", "r_max", "s1", "v_reg")
+SC_FIELDS = ("M", "I_G", "e_x", "e_y", "R", "r_star", "s", "r_max", "s1", "v_reg", "a_x", "a_y")
 
 
 @njit
@@ -98,8 +100,8 @@ def rhs_into(y, agx, agy, xi, mgb, cd, fr, sc, out):  # type: ignore[no-untyped-
         Fy = cd[i] * dry + gl * ry + gu * qy
         if fr[i] > 0.0:
             k = _rolling_factor(drx, dry, fr[i], sc[9])
-            Fx += k * drx
-            Fy += k * dry
+            Fx += k * drx * sc[10]
+            Fy += k * dry * sc[11]
         fx += Fx
         fy += Fy
         tq += -wy * Fx + wx * Fy
@@ -208,7 +210,7 @@ def rhs_ref(y: NDArray[np.float64], ag: NDArray[np.float64], xi: NDArray[np.floa
     x = speed / sc[9]
     # fr tanh(x)/|v|, with its limit fr/v_reg at v = 0 (the series of tanh(x)/x below x = 1e-6)
     roll = fr * np.where(x < 1e-6, (1.0 - x * x / 3.0) / sc[9], np.tanh(x) / np.where(speed > 0, speed, 1.0))
-    F = cd[:, None] * dr + fl + fu + roll[:, None] * dr
+    F = cd[:, None] * dr + fl + fu + roll[:, None] * dr * sc[10:12]
     dre = D @ Rt @ np.array([ex, ey])
     IO = IG + M * (ex * ex + ey * ey)
     A = np.array([[M, 0.0, M * dre[0]], [0.0, M, M * dre[1]], [M * dre[0], M * dre[1], IO]])

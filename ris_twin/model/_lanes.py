@@ -58,7 +58,7 @@ def _rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, nl
     Args:
         y: (ns, L) states of eq 5.2, one column per lane.
         agx, agy: (L,) ground acceleration of each lane (m/s^2).
-        xix, xiy, mgb, cd, fr: (n, L) the model arrays of each lane; sc: (10, L).
+        xix, xiy, mgb, cd, fr: (n, L) the model arrays of each lane; sc: (12, L) (``_kernels.SC_FIELDS``).
         out: (ns, L) output dy/dt.
         c, s: (L,) output cos, sin of theta (reused by the metrics after the last stage).
         wk: (8, L) work array.
@@ -135,8 +135,8 @@ def _rhs_lanes(y, agx, agy, xix, xiy, mgb, cd, fr, sc, out, c, s, wk, has_fr, nl
                 Fy = wk[_GY, l]
                 if fr[i, l] > 0.0:
                     k = wk[_KF, l]
-                    Fx += k * out[jx, l]
-                    Fy += k * out[jy, l]
+                    Fx += k * out[jx, l] * sc[10, l]
+                    Fy += k * out[jy, l] * sc[11, l]
                 wk[_FX, l] += Fx
                 wk[_FY, l] += Fy
                 wk[_TQ, l] += -wk[_WY, l] * Fx + wk[_WX, l] * Fy
@@ -289,7 +289,7 @@ def lanes_run(lanes, h, ag, agm, off, steps, stop, xi, mgb, cd, fr, sc, cen, cg,
     qmx = np.zeros((n, L))
     rn = np.zeros((n, L))
     qn = np.zeros((n, L))
-    lsc = np.zeros((10, L))
+    lsc = np.zeros((sc.shape[1], L))
     cenx = np.zeros((ncab, L))
     ceny = np.zeros((ncab, L))
     cgx = np.zeros((ncab, L))
@@ -431,7 +431,7 @@ def _load(l, q, ag, off, xi, mgb, cd, fr, sc, cen, cg, y, kc, xix, xiy, lmgb, lc
         dmx[i, l] = 0.0
         rmx[i, l] = 0.0
         qmx[i, l] = 0.0
-    for r in range(10):
+    for r in range(lsc.shape[0]):
         lsc[r, l] = sc[q, r]
     for j in range(cenx.shape[0]):
         cenx[j, l] = cen[q, j, 0]

@@ -41,7 +41,8 @@ Resulting equations (implemented in ``_kernels.rhs_into``)::
 with ``f^L_i = m g b_i eta'(r_i) r_hat_i``, ``f^U_i = m g b_i eta'(q_i) q_hat_i`` (eq 4.12) and
 ``f^d_i = c_i r_i'`` (eq 5.5 by default, eq 4.14 as an option), plus for elastomer-lined dishes
 (damping model ``rolling``, docs/damping.md) the regularised rolling resistance
-``mu_i m g b_i tanh(|r_i'|/v_reg) r_i'/|r_i'|``.
+``mu_i m g b_i tanh(|r_i'|/v_reg) A r_i'/|r_i'|``, ``A = diag(sqrt(kappa), 1/sqrt(kappa))`` in the
+platform's axes (``DampingParams.anisotropy``; the identity for an isotropic liner).
 
 Energy (for the conservation tests): ``E = M |u' + theta' D R e|^2/2 + I_G theta'^2/2 + V``, the
 platform's kinetic energy relative to the table plus the potential; it is constant without damping
@@ -53,6 +54,7 @@ response metrics, the twin's alarm and the sweeps all use it.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -84,7 +86,9 @@ def model_arrays(p: PlatformParams) -> ModelArrays:
     if not IG > 0.0:  # cannot happen with validated params; a guard for hand-made ones
         raise ParameterError("PlatformParams", p, f"I_G = I_O - M|e|^2 = {IG} must be > 0")
     b = p.bowl
-    sc = np.array([M, IG, p.ecc_x, p.ecc_y, b.radius, b.r_star, b.slope, b.r_max, b.lip_slope, p.damping.v_reg])
+    ka = math.sqrt(p.damping.anisotropy)
+    sc = np.array([M, IG, p.ecc_x, p.ecc_y, b.radius, b.r_star, b.slope, b.r_max, b.lip_slope, p.damping.v_reg,
+                   ka, 1.0 / ka])
     mgb = p.cabinet_mass * p.gravity * geometry.bearing_weights(p)
     return ModelArrays(
         np.ascontiguousarray(geometry.bearing_positions(p)),

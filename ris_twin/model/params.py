@@ -93,6 +93,7 @@ ROLLING_LOAD_EXPONENT = 0.5524
 ROLLING_LOAD_REF = 1765.8     # N: 720 kg x 9.81 m/s^2 / 4, an exterior ball of the experimental cabinet
 ROLLING_V_REG = 0.005         # m/s
 ROLLING_C_EXTERIOR = 472.2    # N s/m, the viscous part (interior bearings 2x: twice the load)
+ROLLING_ANISOTROPY = 1.0      # mu along X_t / mu along Y_t: an empirical fit, docs/damping.md
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +116,11 @@ class DampingParams:
         load_ref: the load at which mu = mu_r (N).
         v_reg: regularisation velocity of the rolling resistance (m/s): below it the resistance fades
             linearly to zero, so the right-hand side stays smooth for the RK4 stepper.
+        anisotropy: kappa = mu_x / mu_y, the rolling resistance along X_t (side to side) over that along
+            Y_t (front to back), in the platform's axes; the force components are scaled by sqrt(kappa)
+            and 1/sqrt(kappa), so mu_r is their geometric mean. 1 is the isotropic liner. An empirical
+            parameter, fitted to Table 3.1's direction pairs (docs/damping.md: no mechanism of the model
+            explains them).
     """
 
     model: str = "calibrated"
@@ -125,6 +131,7 @@ class DampingParams:
     load_exponent: float = ROLLING_LOAD_EXPONENT
     load_ref: float = ROLLING_LOAD_REF
     v_reg: float = ROLLING_V_REG
+    anisotropy: float = ROLLING_ANISOTROPY
     source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -142,6 +149,8 @@ class DampingParams:
                "must be in [1, 1e7] N", s)
         _check(c, "v_reg", self.v_reg, _finite(self.v_reg) and 1e-5 <= self.v_reg <= 1.0,
                "must be in [1e-5, 1] m/s", s)
+        _check(c, "anisotropy", self.anisotropy, _finite(self.anisotropy) and 0.25 <= self.anisotropy <= 4.0,
+               "must be in [0.25, 4] (mu along X_t over mu along Y_t; 1 = isotropic)", s)
 
     @classmethod
     def for_model(cls, model: str) -> DampingParams:

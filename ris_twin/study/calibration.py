@@ -129,14 +129,15 @@ def calibrated_params(base: PlatformParams, slope: float, radius: float, c_exter
 
 
 def rolling_params(base: PlatformParams, slope: float, mu_r: float, c_exterior: float,
-                   load_exponent: float | None = None) -> PlatformParams:
+                   load_exponent: float | None = None, anisotropy: float | None = None) -> PlatformParams:
     """``base`` with cone slope s (R kept, r* slope-continuous) and the ``rolling`` damping model:
-    rolling resistance mu_r (load exponent and v_reg from ``base`` when it is a rolling model) plus
-    viscous c (interior bearings 2 c, twice the load)."""
+    rolling resistance mu_r (load exponent, anisotropy and v_reg from ``base`` when it is a rolling
+    model) plus viscous c (interior bearings 2 c, twice the load)."""
     d = base.damping if base.damping.model == "rolling" else DampingParams(model="rolling")
     a = d.load_exponent if load_exponent is None else load_exponent
+    k = d.anisotropy if anisotropy is None else anisotropy
     damp = DampingParams(model="rolling", c_exterior=c_exterior, c_interior=2.0 * c_exterior, mu_r=mu_r,
-                         load_exponent=a, load_ref=d.load_ref, v_reg=d.v_reg)
+                         load_exponent=a, load_ref=d.load_ref, v_reg=d.v_reg, anisotropy=k)
     return base.replace(bowl=bowl_for(base.bowl, slope, base.bowl.radius), damping=damp)
 
 
@@ -300,25 +301,28 @@ class TableFit:
     """A fit of the rolling model to pulse targets.
 
     Attributes:
-        values: (slope, mu_r, load_exponent, c_exterior (N s/m)).
+        values: (slope, mu_r, load_exponent, c_exterior (N s/m), anisotropy).
         rows: per target (target, model T (s), model zeta).
         params_single: the fitted N = 1 platform (base with the fitted bowl and damping).
         nfev: model evaluations (each = one pulse test per target).
     """
 
-    values: tuple[float, float, float, float]
+    values: tuple[float, float, float, float, float]
     rows: tuple[tuple[PulseTarget, float, float], ...]
     params_single: PlatformParams
     nfev: int
 
 
 def fit_table_3_1(targets: tuple[PulseTarget, ...] = TABLE_3_1_DAMPED, base: PlatformParams | None = None, *,
-                  x0: tuple[float, float, float, float] = (0.0939, 0.0961, 0.469, 160.0), disp: float = 0.20,
+                  x0: tuple[float, ...] = (0.0939, 0.0961, 0.469, 160.0), disp: float = 0.20,
                   period_tol: float = 0.10, zeta_tol: float = 0.03, period_slack: float = 0.07,
                   max_evals: int = 250) -> TableFit:
-    """Fit (s, mu_r, load exponent, c) of the rolling model to the periods and damping ratios of ``targets``.
+    """Fit (s, mu_r, load exponent, c[, anisotropy]) of the rolling model to the periods and damping ratios.
 
-    One parameter set for all targets (the same lined dishes under one or two cabinets). The
+    A 4-value ``x0`` fits an isotropic liner (anisotropy 1); a 5-value one fits the anisotropy kappa
+    too (``DampingParams.anisotropy``: the only parameter that makes the two loading directions
+    differ, docs/damping.md). One parameter set for all targets (the same lined dishes under one or
+    two cabinets). The
     objective is ``sum_k ((zeta_k - zeta*_k)/zeta_tol)^2 + max(0, |T_k/T*_k - 1| - period_slack)^2 / period_tol^2``:
     the damping ratios by least squares, the periods only once they stray more than ``period_slack``
     (the model's period is nearly the same in both directions, Table 3.1's is not, so a strict
@@ -331,12 +335,14 @@ def fit_table_3_1(targets: tuple[PulseTarget, ...] = TABLE_3_1_DAMPED, base: Pla
     from scipy.optimize import minimize
 
     base = base or PlatformParams()
-    lo = np.array([0.05, 0.0, 0.0, 0.0])
-    hi = np.array([0.2, 0.4, 2.0, 2000.0])
+    if len(x0) not in (4, 5):
+        raise CalibrationError("x0", tuple(x0), "must be (s, mu_r, load exponent, c) or those and the anisotropy")
+    lo = np.array([0.05, 0.0, 0.0, 0.0, 0.25])[: len(x0)]
+    hi = np.array([0.2, 0.4, 2.0, 2000.0, 4.0])[: len(x0)]
 
     def platform(x: NDArray[np.float64], n: int) -> PlatformParams:
         return rolling_params(base.replace(n_cabinets=n), float(x[0]), float(x[1]), float(x[3]),
-                              load_exponent=float(x[2]))
+                              load_exponent=float(x[2]), anisotropy=float(x[4]) if len(x) > 4 else 1.0)
 
     def evaluate(x: NDArray[np.float64]) -> list[tuple[float, float]]:
         out = []
@@ -360,4 +366,5 @@ def fit_table_3_1(targets: tuple[PulseTarget, ...] = TABLE_3_1_DAMPED, base: Pla
                    options={"xatol": 1e-5, "fatol": 1e-6, "maxfev": max_evals})
     x = sol.x
     rows = tuple((tg, T, z) for tg, (T, z) in zip(targets, evaluate(x)))
-    return TableFit((float(x[0]), float(x[1]), float(x[2]), float(x[3])), rows, platform(x, 1), int(sol.nfev))
+    kappa = float(x[4]) if len(x) > 4 else 1.0
+    return TableFit((float(x[0]), float(x[1]), float(x[2]), float(x[3]), kappa), rows, platform(x, 1), int(sol.nfev))

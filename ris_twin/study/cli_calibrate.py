@@ -1,8 +1,9 @@
 """The ``ris-twin calibrate`` command: read a pulse record, fit (s, R, c), write a preset YAML.
 
 ``--model rolling`` fits the elastomer-lined dishes' model instead (docs/damping.md): cone slope s,
-rolling-resistance coefficient mu_r and viscous c (R, the load exponent and v_reg from the preset,
-e.g. ``--preset single_damped``).
+rolling-resistance coefficient mu_r and viscous c (R, the load exponent, the anisotropy and v_reg
+from the preset, e.g. ``--preset single_damped``; a record of one loading direction cannot identify
+the anisotropy, fit_table_3_1 fits it from both).
 
 Record formats: CSV with a header holding ``t`` (s), ``d`` (table displacement, m) and ``u``
 (platform displacement relative to the table, m), optionally ``ag`` (table acceleration, m/s^2;
@@ -129,8 +130,8 @@ def write_preset(res: CalibrationResult, path: str | Path, name: str, record: st
         fit = (f"# fit: s = {s:.6g} +- {ss:.2g}, mu_r = {R:.6g} +- {sr:.2g}, c = {c:.6g} +- {sc:.2g} N s/m "
                f"(1 sigma), residual RMS {res.residual_rms_m * 1e3:.3g} mm (rolling model, docs/damping.md)\n")
         damping = (f"damping: {{model: rolling, mu_r: {d.mu_r!r}, load_exponent: {d.load_exponent!r}, "
-                   f"load_ref: {d.load_ref!r}, v_reg: {d.v_reg!r}, c_exterior: {d.c_exterior!r}, "
-                   f"c_interior: {d.c_interior!r}}}\n")
+                   f"load_ref: {d.load_ref!r}, v_reg: {d.v_reg!r}, anisotropy: {d.anisotropy!r}, "
+                   f"c_exterior: {d.c_exterior!r}, c_interior: {d.c_interior!r}}}\n")
         what = "(s, mu_r, c), rolling model"
     else:
         fit = (f"# fit: s = {s:.6g} +- {ss:.2g}, R = {R:.6g} +- {sr:.2g} m, c = {c:.6g} +- {sc:.2g} N s/m "
@@ -206,7 +207,8 @@ def run_calibrate_cli(args: argparse.Namespace) -> int:
     (s, R, c), (ss, sr, sc) = res.values, res.std
     print(f"slope s     = {s:.6g} +- {ss:.2g}")  # noqa: T201
     if res.model == "rolling":
-        print(f"rolling mu_r = {R:.6g} +- {sr:.2g} (load exponent {res.params.damping.load_exponent:g})")  # noqa: T201
+        print(f"rolling mu_r = {R:.6g} +- {sr:.2g} (load exponent {res.params.damping.load_exponent:g}, "
+              f"anisotropy {res.params.damping.anisotropy:g})")  # noqa: T201
         print(f"damping c   = {c:.6g} +- {sc:.2g} N s/m (interior x 2)")  # noqa: T201
         print(f"residual RMS = {res.residual_rms_m * 1e3:.4g} mm over {res.n_samples} samples, "  # noqa: T201
               f"{res.nfev} model runs -> {out}")
