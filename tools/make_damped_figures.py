@@ -4,7 +4,7 @@ side-to-side rotation of the damped preset against eccentricity.
 Usage: python tools/make_damped_figures.py [--fit]
     writes docs/img/damped_pulse.png and docs/img/damped_rotation.png and prints the Table 3.1
     comparison and the rotation grid; ``--fit`` reruns ris_twin.study.calibration.fit_table_3_1
-    first (about 45 s) and prints the fitted (s, mu_r, load exponent, c) for the presets.
+    first (about 50 s) and prints the fitted (s, mu_r, load exponent, c, anisotropy) for the presets.
 """
 from __future__ import annotations
 
@@ -41,16 +41,25 @@ def pulse_figure() -> None:
         fr = free_response(tr.t, u, m.last_significant_time(), cycles=n)
         ax.plot(tr.t, 100 * u, lw=1.0)
         ax.plot([fr.t_peak1, fr.t_peak2], [100 * u[round(fr.t_peak1 / 1e-3)], 100 * u[round(fr.t_peak2 / 1e-3)]],
-                "o", ms=4, label=f"T = {fr.period_s:.2f} s, zeta = {100 * fr.damping_ratio:.1f} % (n = {n:g})")
-        ax.set_title(f"{label}: {100 * disp:g}-cm pulse, front-to-back", fontsize=9)
+                "o", ms=4, label=f"front-to-back: T = {fr.period_s:.2f} s, zeta = {100 * fr.damping_ratio:.1f} % "
+                                 f"(n = {n:g})")
+        if n == 0.5:  # the lined dishes were tested side to side too (Table 3.1's second value)
+            tr = simulate(p, Excitation(m.dt, components(m.ag, 90.0)), dt=1e-3, duration=20.0)
+            u = tr.states[:, 0:2] @ direction_vector(90.0)
+            fr = free_response(tr.t, u, m.last_significant_time(), cycles=n)
+            ax.plot(tr.t, 100 * u, lw=1.0, ls="--", color="C3")
+            ax.plot([fr.t_peak1, fr.t_peak2], [100 * u[round(fr.t_peak1 / 1e-3)], 100 * u[round(fr.t_peak2 / 1e-3)]],
+                    "s", ms=4, color="C3", label=f"side-to-side: T = {fr.period_s:.2f} s, "
+                                                 f"zeta = {100 * fr.damping_ratio:.1f} %")
+        ax.set_title(f"{label}: {100 * disp:g}-cm pulse", fontsize=9)
         ax.legend(fontsize=8, loc="upper right")
         ax.grid(alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("u along loading [cm]")
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle("Pulse tests (75 cm/s): bare steel dishes (left, Table 3.1 at n = 1) vs elastomer-lined dishes "
-                 "(right, n = 0.5)", fontsize=10)
+    fig.suptitle("Pulse tests (75 cm/s): bare steel dishes (top, Table 3.1 at n = 1) vs elastomer-lined dishes "
+                 "(bottom, n = 0.5; front-to-back solid, side-to-side dashed)", fontsize=10)
     fig.tight_layout()
     fig.savefig(IMG / "damped_pulse.png", dpi=110)
     plt.close(fig)
@@ -111,7 +120,7 @@ def main() -> None:
     if "--fit" in sys.argv:
         f = fit_table_3_1()
         print(f"fit: s = {f.values[0]:.5g}, mu_r = {f.values[1]:.5g}, load exponent = {f.values[2]:.5g}, "
-              f"c = {f.values[3]:.5g} N s/m ({f.nfev} evaluations)")
+              f"c = {f.values[3]:.5g} N s/m, anisotropy = {f.values[4]:.4g} ({f.nfev} evaluations)")
     pulse_figure()
     table()
     rotation_grid()

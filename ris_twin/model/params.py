@@ -88,12 +88,12 @@ class BowlParams:
 #: Defaults of the ``rolling`` model: the elastomer-lined ("damped") dishes of thesis Table 3.1, fitted
 #: to its four pulse tests (single and ganged, front-to-back and side-to-side, n = 0.5) by
 #: ``ris_twin.study.calibration.fit_table_3_1`` (docs/damping.md). They act only when model == "rolling".
-ROLLING_MU_R = 0.06842
-ROLLING_LOAD_EXPONENT = 0.5524
+ROLLING_MU_R = 0.06715
+ROLLING_LOAD_EXPONENT = 0.5473
 ROLLING_LOAD_REF = 1765.8     # N: 720 kg x 9.81 m/s^2 / 4, an exterior ball of the experimental cabinet
 ROLLING_V_REG = 0.005         # m/s
-ROLLING_C_EXTERIOR = 472.2    # N s/m, the viscous part (interior bearings 2x: twice the load)
-ROLLING_ANISOTROPY = 1.0      # mu along X_t / mu along Y_t: an empirical fit, docs/damping.md
+ROLLING_C_EXTERIOR = 508.0    # N s/m, the viscous part (interior bearings 2x: twice the load)
+ROLLING_ANISOTROPY = 1.183    # mu along X_t / mu along Y_t: an empirical fit, docs/damping.md
 
 
 @dataclass(frozen=True, slots=True)

@@ -314,9 +314,9 @@ class TableFit:
 
 
 def fit_table_3_1(targets: tuple[PulseTarget, ...] = TABLE_3_1_DAMPED, base: PlatformParams | None = None, *,
-                  x0: tuple[float, ...] = (0.0939, 0.0961, 0.469, 160.0), disp: float = 0.20,
+                  x0: tuple[float, ...] = (0.07852, 0.06842, 0.5524, 472.2, 1.0), disp: float = 0.20,
                   period_tol: float = 0.10, zeta_tol: float = 0.03, period_slack: float = 0.07,
-                  max_evals: int = 250) -> TableFit:
+                  max_evals: int = 400) -> TableFit:
     """Fit (s, mu_r, load exponent, c[, anisotropy]) of the rolling model to the periods and damping ratios.
 
     A 4-value ``x0`` fits an isotropic liner (anisotropy 1); a 5-value one fits the anisotropy kappa
@@ -327,7 +327,10 @@ def fit_table_3_1(targets: tuple[PulseTarget, ...] = TABLE_3_1_DAMPED, base: Pla
     the damping ratios by least squares, the periods only once they stray more than ``period_slack``
     (the model's period is nearly the same in both directions, Table 3.1's is not, so a strict
     period fit would pull the damping away). Nelder-Mead (the n = 0.5 statistics jump by one
-    sample as parameters move, a gradient method stalls on that). About 45 s for the defaults.
+    sample as parameters move, a gradient method stalls on that). The default start is the isotropic
+    fit (kappa = 1); from there the 400 evaluations (about 50 s) reach kappa = 1.183 and every damping
+    ratio within 0.5 points; a start at kappa = 1.145 ends at 1.178 with the same residuals, so
+    kappa is identified to about +-0.005.
 
     Raises:
         CalibrationError: a simulated pulse test yields no half cycle.

@@ -4,11 +4,13 @@ Table 3.1 (damped dishes, n = 0.5), the kernel against its NumPy twin, energy, t
 reference, and the bare-steel default unchanged bit for bit.
 """
 import hashlib
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from ris_twin.model import (
+    BowlParams,
     DampingParams,
     Excitation,
     ParameterError,
@@ -75,19 +77,45 @@ def test_damped_pulse_period_within_10_percent_of_table_3_1(target):
     assert T == pytest.approx(target.period_s, rel=0.10)
 
 
-@pytest.mark.parametrize("target", TABLE_3_1_DAMPED[:2], ids=lambda t: t.label)
-def test_single_damped_zeta_within_3_points_of_table_3_1(target):
-    _T, z = pulse_characteristics(load_preset("single_damped"), target.direction_deg, disp=0.20)
+@pytest.mark.parametrize("target", TABLE_3_1_DAMPED, ids=lambda t: t.label)
+def test_damped_zeta_within_3_points_of_table_3_1(target):
+    _T, z = pulse_characteristics(load_preset(PRESET[target.n_cabinets]), target.direction_deg, disp=0.20)
     assert abs(z - target.damping_ratio) <= 0.03
 
 
-@pytest.mark.parametrize("target", TABLE_3_1_DAMPED[2:], ids=lambda t: t.label)
-def test_ganged_damped_zeta_within_3_5_points_of_table_3_1(target):
-    """The known miss: Table 3.1's ganged front-to-back / side-to-side ratios (42.1 / 49.0 %) are 6.9
-    points apart, the model gives the same ratio in both directions (45.5 %), so the best one value
-    can do is 3.45 points from each (docs/damping.md)."""
-    _T, z = pulse_characteristics(load_preset("ganged_damped"), target.direction_deg, disp=0.20)
-    assert abs(z - target.damping_ratio) <= 0.035
+@pytest.mark.parametrize("n", [1, 2])
+def test_only_the_anisotropy_separates_the_two_directions(n):
+    """Table 3.1 damps 5.5 (single) and 6.9 (ganged) points more side to side than front to back.
+    With an isotropic liner the model's two directions differ by less than half a point (the bowl is
+    axisymmetric and every force scales with the ball's load); the fitted anisotropy opens the gap."""
+    p = load_preset(PRESET[n])
+    iso = p.replace(damping=replace(p.damping, anisotropy=1.0))
+    z_fb, z_ss = (pulse_characteristics(iso, deg, disp=0.20)[1] for deg in (0.0, 90.0))
+    assert abs(z_ss - z_fb) < 0.005
+    z_fb, z_ss = (pulse_characteristics(p, deg, disp=0.20)[1] for deg in (0.0, 90.0))
+    assert 0.035 < z_ss - z_fb < 0.09
+
+
+# sha256 (as BEFORE, 20-cm pulse and verteq2 at 50 %, 90 deg) of the lined dishes with the isotropic
+# liner fitted before the anisotropy existed, computed with that code (commit c61ae77)
+ISOTROPIC_BEFORE = {
+    ("single_damped", "pulse"): "f090b0d03ac932ddc791d11874d63e59270c9bd068d3537a5e55575c7be0b3c5",
+    ("single_damped", "verteq2"): "0ff6bdda5eb039070ff549ba0571dcbf490dd15f7fae5c649a5e67d4da226423",
+    ("ganged_damped", "pulse"): "619e9dffd3d890c8bd0fa1f86dddaebc10c5d882196214abd8b7efac4bb1b18c",
+    ("ganged_damped", "verteq2"): "0b034b846820d424663c07c652a5e7c623bfea888077f0a376de822dc813bd3e",
+}
+
+
+@pytest.mark.parametrize(("preset", "motion"), sorted(ISOTROPIC_BEFORE))
+def test_isotropic_liner_is_bit_for_bit_unchanged(preset, motion):
+    bowl = BowlParams(radius=0.127, r_star=0.0099414, slope=0.07852, r_max=0.09, lip_slope=1e4)
+    damp = DampingParams(model="rolling", mu_r=0.06842, load_exponent=0.5524, load_ref=1765.8, v_reg=0.005,
+                         c_exterior=472.2, c_interior=944.4, anisotropy=1.0)
+    p = load_preset(preset).replace(bowl=bowl, damping=damp)
+    m = load_motion("pulse:disp=0.2,vel=0.75") if motion == "pulse" else verteq2().scaled(50.0)
+    tr = simulate(p, _exc(m, 90.0), solver="realtime", dt=1e-3, duration=min(m.duration, 10.0))
+    digest = hashlib.sha256(np.ascontiguousarray(tr.states).tobytes() + np.ascontiguousarray(tr.acc).tobytes())
+    assert digest.hexdigest() == ISOTROPIC_BEFORE[(preset, motion)]
 
 
 def test_damped_dishes_damp_far_more_than_bare_steel():
@@ -98,8 +126,10 @@ def test_damped_dishes_damp_far_more_than_bare_steel():
 
 # -- the kernel -------------------------------------------------------------------------------------------
 
-def test_kernel_matches_numpy_twin_with_rolling_resistance():
+@pytest.mark.parametrize("kappa", [1.0, 2.5])
+def test_kernel_matches_numpy_twin_with_rolling_resistance(kappa):
     p = load_preset("ganged_damped")
+    p = p.replace(damping=replace(p.damping, anisotropy=kappa))
     arr = model_arrays(p)
     rng = np.random.default_rng(3)
     for scale in (1.0, 1e-4, 0.0):  # ball velocities well above, near and at zero (the regularised limit)
@@ -125,9 +155,29 @@ def test_regularised_resistance_is_smooth_and_saturates():
     assert k_lo == pytest.approx(k_hi, rel=1e-11)
 
 
+def test_anisotropy_scales_the_resistance_along_the_platform_axes():
+    """A ball rolling along X_t meets sqrt(kappa) mu W, along Y_t mu W / sqrt(kappa) (above v_reg)."""
+    p = load_preset("single_damped").replace(ecc_y=0.0)
+    for kappa in (1.0, 1.44):
+        d = DampingParams(model="rolling", c_exterior=0.0, c_interior=0.0, anisotropy=kappa)
+        plain = model_arrays(p.replace(damping=DampingParams(model="none")))
+        arr = model_arrays(p.replace(damping=d))
+        for axis, factor in ((0, kappa ** 0.5), (1, kappa ** -0.5)):
+            y = np.zeros(p.n_states)
+            y[3 + axis] = 2.0                         # u' = 2 m/s: every ball rolls at 1 m/s >> v_reg
+            a0, a1 = np.empty_like(y), np.empty_like(y)
+            _kernels.rhs_into(y, 0.0, 0.0, *plain, a0)
+            _kernels.rhs_into(y, 0.0, 0.0, *arr, a1)
+            force = -2.0 * p.total_mass * (a1[3 + axis] - a0[3 + axis])   # eq 4.11: u'' = -sum f / (2 M)
+            mu_w = float(rolling_resistance(p.replace(damping=d)).sum()) * np.tanh(1.0 / d.v_reg)
+            assert force == pytest.approx(factor * mu_w, rel=1e-9)
+
+
+@pytest.mark.parametrize("kappa", [1.0, 2.0])
 @pytest.mark.parametrize("solver", ["realtime", "reference"])
-def test_energy_decreases_monotonically_with_the_friction_term_alone(solver):
-    p = load_preset("single_damped").replace(damping=DampingParams(model="rolling", c_exterior=0.0, c_interior=0.0))
+def test_energy_decreases_monotonically_with_the_friction_term_alone(solver, kappa):
+    p = load_preset("single_damped").replace(damping=DampingParams(model="rolling", c_exterior=0.0, c_interior=0.0,
+                                                                   anisotropy=kappa))
     y0 = np.zeros(p.n_states)
     y0[3:6] = (0.4, 0.3, 0.2)  # a push: translation and spin
     tr = simulate(p, Excitation(1e-3, np.zeros((2, 2))), solver=solver, dt=1e-3, duration=8.0, y0=y0)
@@ -156,6 +206,8 @@ def test_rolling_parameters_are_validated():
         DampingParams(model="rolling", mu_r=0.9)
     with pytest.raises(ParameterError, match=r"DampingParams.v_reg"):
         DampingParams(model="rolling", v_reg=0.0)
+    with pytest.raises(ParameterError, match=r"DampingParams.anisotropy = 0.1: must be in \[0.25, 4\]"):
+        DampingParams(model="rolling", anisotropy=0.1)
     d = DampingParams.for_model("rolling")
     assert d.model == "rolling" and d.c_interior == 2 * d.c_exterior > 0
 
