@@ -63,6 +63,28 @@ def test_cli_writes_loadable_preset(pulse_record: tuple[FreeResponseRecord, Path
     assert set(yaml.safe_load(out.read_text())) == set(ref)  # same schema as single.yaml
 
 
+def test_cli_rolling_model_keeps_the_preset_anisotropy(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``calibrate --model rolling --preset single_damped``: a front-to-back pulse of the preset itself
+    gives back (s, mu_r, c), and the written preset carries the anisotropy it was fitted with."""
+    base = load_preset("single_damped")
+    dt = 0.002
+    m = pulse(disp=0.20, vel=0.75, dt=dt, duration=10.0, start=0.5)
+    tr = simulate(base, Excitation(dt, components(m.ag, 0.0)), dt=dt, duration=m.duration)
+    path = tmp_path / "lined.csv"
+    np.savetxt(path, np.column_stack([m.t, m.displacement(), tr.states[:, 1]]), delimiter=",", header="t,d,u",
+               comments="", fmt="%.17g")
+    parser = add_calibrate_arguments(argparse.ArgumentParser(prog="ris-twin calibrate"))
+    out = tmp_path / "fit.yaml"
+    args = [str(path), "--out", str(out), "--name", "fit", "--model", "rolling", "--preset", "single_damped"]
+    assert run_calibrate_cli(parser.parse_args(args)) == 0
+    assert f"anisotropy {base.damping.anisotropy:g}" in capsys.readouterr().out
+    got = load_preset(str(out))
+    assert got.damping.model == "rolling" and got.damping.anisotropy == base.damping.anisotropy
+    assert got.bowl.slope == pytest.approx(base.bowl.slope, rel=1e-3)
+    assert got.damping.mu_r == pytest.approx(base.damping.mu_r, rel=1e-3)
+    assert got.damping.c_exterior == pytest.approx(base.damping.c_exterior, rel=1e-2)
+
+
 def test_bad_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     parser = add_calibrate_arguments(argparse.ArgumentParser(prog="ris-twin calibrate"))
     bad = tmp_path / "bad.csv"
