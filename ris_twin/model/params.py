@@ -93,7 +93,8 @@ ROLLING_LOAD_EXPONENT = 0.5473
 ROLLING_LOAD_REF = 1765.8     # N: 720 kg x 9.81 m/s^2 / 4, an exterior ball of the experimental cabinet
 ROLLING_V_REG = 0.005         # m/s
 ROLLING_C_EXTERIOR = 508.0    # N s/m, the viscous part (interior bearings 2x: twice the load)
-ROLLING_ANISOTROPY = 1.183    # mu along X_t / mu along Y_t: an empirical fit, docs/damping.md
+ROLLING_ANISOTROPY = 1.183    # mu along X_t / mu along Y_t: an empirical fit, docs/damping.md (not the default:
+                              # a missing anisotropy means isotropic, what it meant before the field existed)
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,7 +121,9 @@ class DampingParams:
             Y_t (front to back), in the platform's axes; the force components are scaled by sqrt(kappa)
             and 1/sqrt(kappa), so mu_r is their geometric mean. 1 is the isotropic liner. An empirical
             parameter, fitted to Table 3.1's direction pairs (docs/damping.md: no mechanism of the model
-            explains them).
+            explains them). Its default is 1, so a file or log without it (all of them before it
+            existed) reads as before; the lined-dish presets and ``for_model("rolling")`` carry the
+            fitted ``ROLLING_ANISOTROPY``.
     """
 
     model: str = "calibrated"
@@ -131,7 +134,7 @@ class DampingParams:
     load_exponent: float = ROLLING_LOAD_EXPONENT
     load_ref: float = ROLLING_LOAD_REF
     v_reg: float = ROLLING_V_REG
-    anisotropy: float = ROLLING_ANISOTROPY
+    anisotropy: float = 1.0
     source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -155,9 +158,11 @@ class DampingParams:
     @classmethod
     def for_model(cls, model: str) -> DampingParams:
         """The damping of ``model`` with its documented coefficients (what ``--damping MODEL`` selects):
-        ``rolling`` gets the fitted viscous part of the lined dishes too (``ROLLING_C_EXTERIOR``)."""
+        ``rolling`` gets the fitted viscous part and anisotropy of the lined dishes too
+        (``ROLLING_C_EXTERIOR``, ``ROLLING_ANISOTROPY``)."""
         if model == "rolling":
-            return cls(model=model, c_exterior=ROLLING_C_EXTERIOR, c_interior=2.0 * ROLLING_C_EXTERIOR)
+            return cls(model=model, c_exterior=ROLLING_C_EXTERIOR, c_interior=2.0 * ROLLING_C_EXTERIOR,
+                       anisotropy=ROLLING_ANISOTROPY)
         return cls(model=model)
 
 

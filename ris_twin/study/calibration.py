@@ -133,7 +133,7 @@ def rolling_params(base: PlatformParams, slope: float, mu_r: float, c_exterior: 
     """``base`` with cone slope s (R kept, r* slope-continuous) and the ``rolling`` damping model:
     rolling resistance mu_r (load exponent, anisotropy and v_reg from ``base`` when it is a rolling
     model) plus viscous c (interior bearings 2 c, twice the load)."""
-    d = base.damping if base.damping.model == "rolling" else DampingParams(model="rolling")
+    d = base.damping if base.damping.model == "rolling" else DampingParams.for_model("rolling")
     a = d.load_exponent if load_exponent is None else load_exponent
     k = d.anisotropy if anisotropy is None else anisotropy
     damp = DampingParams(model="rolling", c_exterior=c_exterior, c_interior=2.0 * c_exterior, mu_r=mu_r,
@@ -212,7 +212,7 @@ def calibrate(record: FreeResponseRecord, base: PlatformParams | None = None, *,
     duration = (record.t.size - 1) * dt
     e = direction_vector(direction_deg)
     if x0 is None and rolling:
-        d = base.damping if base.damping.model == "rolling" else DampingParams(model="rolling")
+        d = base.damping if base.damping.model == "rolling" else DampingParams.for_model("rolling")
         x0 = (base.bowl.slope, d.mu_r or 0.05, float(damping_coefficients(base)[0]) or 100.0)
     elif x0 is None:
         x0 = (base.bowl.slope, base.bowl.radius, float(damping_coefficients(base)[0]) or 100.0)

@@ -138,6 +138,8 @@ def check_platform(out_dir: Path, base: Any) -> None:
             was = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             was = None
+        if isinstance(was, dict) and isinstance(was.get("damping"), dict):
+            was["damping"].setdefault("anisotropy", 1.0)  # a folder from before the field: isotropic
         if was != json.loads(json.dumps(now)):
             field, a, b = _first_difference(was, now)
             raise StudyError(str(out_dir), field, f"holds a study of another platform ({field}: {a!r} there, "

@@ -164,3 +164,25 @@ def test_a_folder_of_another_platform_is_not_resumed(sweep_parser: argparse.Argu
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "holds a study of another platform (platform.bowl.r_star" in err
     assert run_sweep_cli(_args(sweep_parser, out, *base, "--preset", "single")) == 0  # the same physics
+
+
+def test_a_folder_from_before_the_anisotropy_resumes_as_isotropic(sweep_parser: argparse.ArgumentParser,
+                                                                  short_records: Path, tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """platform.json written before DampingParams.anisotropy existed has no such key: it meant an
+    isotropic liner, so a bare-steel folder resumes, and a lined one of the old isotropic fit is refused
+    against today's anisotropic preset, naming the field."""
+    import json
+
+    base = ["--motion", f"file:{short_records / 'rec_a.csv'}", "--scales", "30", "--cabinets", "1", "--ecc", "0",
+            "--directions", "0"]
+    for preset, code in (("single", 0), ("single_damped", 2)):
+        out = tmp_path / preset
+        assert run_sweep_cli(_args(sweep_parser, out, *base, "--preset", preset)) == 0
+        doc = json.loads((out / "platform.json").read_text())
+        del doc["damping"]["anisotropy"]
+        (out / "platform.json").write_text(json.dumps(doc))
+        capsys.readouterr()
+        assert run_sweep_cli(_args(sweep_parser, out, *base, "--preset", preset)) == code
+        if code:
+            assert "platform.damping.anisotropy: 1.0 there, 1.183 now" in capsys.readouterr().err
