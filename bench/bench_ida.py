@@ -28,7 +28,6 @@ import numpy as np
 
 from ris_twin.model import PlatformParams
 from ris_twin.motion import load_record_set, verteq2
-from ris_twin.study.grid import build_trials
 from ris_twin.study.ida import run_ida
 from ris_twin.study.runner import run_trials
 from ris_twin.study.search import SearchOptions, parse_limit_states

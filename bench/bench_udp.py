@@ -49,7 +49,7 @@ from rclpy.node import Node  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from ris_twin.daq import load_channel_map  # noqa: E402
-from ris_twin.daq.channel_map import convert_all  # noqa: E402
+from ris_twin.daq.zeroing import convert_all  # noqa: E402
 from ris_twin.daq.cli_send import bag_streams, raw_test  # noqa: E402
 from ris_twin.daq.sender import Pacer, datagrams  # noqa: E402
 from ris_twin.io import block_run, load_contract  # noqa: E402

@@ -52,7 +52,7 @@ def run_case(tmp: Path, domain: int, rate: float, csv: Path, seconds: float, mod
         if mode == "rerun":
             vp["save"] = str(tmp / f"live_{rate:g}.rrd")
             if web:
-                from ris_twin.viz.live_stream import start_viewer
+                from ris_twin.viz.viewer_process import start_viewer
                 from ris_twin.viz.rerun_scene import rerun_binary
 
                 view_proc, url, _say = start_viewer("web", rerun_bin=rerun_binary())

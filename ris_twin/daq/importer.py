@@ -33,11 +33,11 @@ from ris_twin.daq.channel_map import (
     QUANTITIES,
     UNITS,
     ChannelMap,
-    Zeroing,
     load_channel_map,
 )
 from ris_twin.daq.errors import DaqError
 from ris_twin.daq.recording import Recording, read_recording
+from ris_twin.daq.zeroing import Zeroing
 from ris_twin.io import BagWriter, encode_block, load_contract
 from ris_twin.model import load_preset
 from ris_twin.motion import parse_direction

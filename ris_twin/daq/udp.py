@@ -28,8 +28,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ris_twin.daq.channel_map import COUNTERS, DTYPES, Zeroing
+from ris_twin.daq.channel_map import COUNTERS, DTYPES
 from ris_twin.daq.errors import DaqError
+from ris_twin.daq.zeroing import Zeroing
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray

@@ -7,204 +7,35 @@ summary at the end, and leaves ``OUT/<run>.mcap`` with the inputs and every twin
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import re
 import signal
-import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 
-from ris_twin import limits
-from ris_twin.errors import RisTwinError
 from ris_twin.io.dds import PROFILE_ENV
-from ris_twin.model import response
 from ris_twin.motion.synthetic import write_csv
-from ris_twin.twin.test_info import parse_info, platform_dict
+from ris_twin.nodes._live_args import NOISE_LEVELS, LiveError, add_live_arguments, forecast_params, platform_override
+from ris_twin.nodes._live_report import StatusLine, echo, summary
+from ris_twin.nodes._live_view import start_view, stop_view, viewer_figures, wait_for_view
 from ris_twin.nodes._procs import Child, live_env, write_params
 from ris_twin.nodes._record import absolute_spec, direction_text, spec_base
 from ris_twin.nodes._runner import RunnerNode, probe_domain
 from ris_twin.twin.run_identity import new_id
+from ris_twin.twin.test_info import platform_dict
 
 if TYPE_CHECKING:
     from ris_twin.model import PlatformParams
     from ris_twin.motion import GroundMotion
 
 __all__ = ["LiveError", "add_live_arguments", "run_live"]
-
-
-class LiveError(RisTwinError):
-    """ris-twin live cannot run (a busy domain, ...)."""
-
-
-def _echo(text: str) -> None:
-    print(text, flush=True)  # noqa: T201 - the CLI's voice
-
-
-def _rate(text: str) -> float:
-    if text.strip().lower() in ("max", "0"):
-        return 0.0
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and 0 < v <= 1000):  # noqa: PLR2004
-        raise argparse.ArgumentTypeError(f"--rate {text}: must be a speed factor in (0, 1000] or max (or 0)")
-    return v
-
-
-def add_live_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``ris-twin live`` beyond the model/motion ones of ``simulate``."""
-    g = parser.add_argument_group("live (ROS 2)")
-    g.add_argument("--replay", metavar="BAG.mcap", help="replay the inputs of a bag instead of simulating")
-    g.add_argument("--rate", type=_rate, default=1.0, metavar="FACTOR|max",
-                   help="speed: 1 = real time (default), 2 = twice as fast, max = as fast as the twin keeps up")
-    g.add_argument("--block-ms", type=limits.BLOCK_MS, default=15.625, metavar="MS",
-                   help="samples per published block as a duration, at least one sample and at most 10 s "
-                        "(default 15.625 ms = 64 samples at 4096 Hz)")
-    g.add_argument("--out", default="out", metavar="DIR", help="folder of the recorded bag (default out)")
-    g.add_argument("--sample-rate", type=limits.SAMPLE_RATE, default=4096.0, metavar="HZ",
-                   help="simulated DAQ rate = integration rate, in [20, 100000] Hz (default 4096 Hz, the thesis' DAQ)")
-    g.add_argument("--noise", choices=sorted(NOISE_LEVELS), default="none",
-                   help="sensor noise of a simulated test: none, or lab (LVDT 0.05 mm, string pots 0.2 mm, "
-                        "accelerometers 0.02 m/s^2 rms)")
-    g.add_argument("--name", help="run name (default: motion_scale_direction_timestamp)")
-    g.add_argument("--single-process", action="store_true", help="run the nodes in this process")
-    g.add_argument("--quiet", action="store_true", help="print only the summary (no alarms, no live status)")
-    g.add_argument("--view", nargs="?", const="spawn", default=None, type=_view, metavar="spawn|web|URL",
-                   help="stream the scene and plots to Rerun while the test runs: spawn (native viewer, the default "
-                        "of a bare --view), web (web viewer on 127.0.0.1; the URL is printed) or the URL of an open "
-                        "viewer (rerun+http://HOST:PORT/proxy)")
-    g.add_argument("--view-save", metavar="RUN.rrd", type=_rrd, default=None,
-                   help="also save the live Rerun stream to this file (works without --view)")
-    f = parser.add_argument_group("impact forecast (docs/forecast.md)")
-    f.add_argument("--forecast", action="store_true",
-                   help="look ahead: 20 times a second, integrate the rest of the drive from the estimated state and "
-                        "warn (impact_forecast) when a ball will come within --forecast-margin of a lip")
-    f.add_argument("--horizon", type=_span("--horizon", 0.1, 30.0), default=3.0, metavar="S",
-                   help="how far each forecast looks ahead, in [0.1, 30] s (default 3)")
-    f.add_argument("--forecast-margin", type=_span("--forecast-margin", 0.0, 0.05), default=0.005, metavar="M",
-                   help="warn when a forecast ball comes within this of the lip, in [0, 0.05] m (default 0.005)")
-    f.add_argument("--forecast-source", choices=("estimated", "open_loop"), default="estimated",
-                   help="the forecast's start: estimated (the model corrected by the string pots; default) or "
-                        "open_loop (the twin's own state)")
-    f.add_argument("--drive", metavar="SPEC", default="",
-                   help="the table's command for the forecast (file:PATH, verteq2, pulse, ...); default: the motion the "
-                        "run's test_info names (a simulated test's own motion, a replayed bag's recorded one)")
-    f.add_argument("--drive-scale", type=_span("--drive-scale", 0.0, 1000.0), default=math.nan, metavar="P",
-                   help="the drive's scale in %% (default: the run's)")
-    f.add_argument("--drive-direction", default="", metavar="D",
-                   help="the drive's direction, a name or degrees (default: the run's)")
-    f.add_argument("--drive-offset", type=_span("--drive-offset", -1e6, 1e6), default=0.0, metavar="S",
-                   help="the sample stamp at which the drive's t = 0 plays (s, default 0)")
-    d = parser.add_argument_group("the lab's DAQ (--source udp)")
-    d.add_argument("--source", choices=("table", "udp"), default="table",
-                   help="table: table_source simulates the motion or replays --replay (default); udp: udp_source "
-                        "takes the DAQ's Simulink datagrams (the motion options only label the test)")
-    d.add_argument("--udp-port", type=_port, default=25000, metavar="PORT", help="UDP port the DAQ sends to "
-                   "(default 25000)")
-    d.add_argument("--udp-bind", default="127.0.0.1", metavar="ADDR",
-                   help="address the socket binds to (default 127.0.0.1; the lab NIC's address is an explicit choice)")
-    d.add_argument("--map", dest="udp_map", metavar="MAP.yaml",
-                   help="channel map (default msg_config/daq/thesis_11ch.yaml, the thesis' 11 channels)")
-    d.add_argument("--udp-idle-end", type=_idle, default=5.0, metavar="S",
-                   help="the run ends after this long without a datagram once streaming started (default 5 s; 0 = "
-                        "until Ctrl-C)")
-
-
-def _span(option: str, lo: float, hi: float) -> Any:
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            v = math.nan
-        if not (math.isfinite(v) and lo <= v <= hi):
-            raise argparse.ArgumentTypeError(f"{option} {text}: must be a number in [{lo:g}, {hi:g}]")
-        return v
-    return parse
-
-
-def _platform_override(args: argparse.Namespace) -> list[str]:
-    """A replay's platform options given explicitly (they override the bag's recorded platform)."""
-    from ris_twin.cli import platform_options
-
-    return platform_options(args) if getattr(args, "replay", None) else []
-
-
-def _forecast_params(args: argparse.Namespace) -> dict[str, Any]:
-    """The twin's forecast parameters from ``--forecast`` and its options (none without it)."""
-    if not getattr(args, "forecast", False):
-        return {}
-    if args.drive_direction:
-        from ris_twin.motion import parse_direction
-
-        parse_direction(args.drive_direction, "--drive-direction")
-    if getattr(args, "source", "table") == "udp" and not args.drive:
-        raise LiveError("--drive", "", "--forecast with --source udp needs the table's command: --drive file:PATH "
-                                       "(the DAQ's datagrams carry what the table did, not what it will do)")
-    if args.drive:  # a drive that does not load is refused here, in one line, not in the twin's log
-        from ris_twin.motion import load_motion
-
-        try:
-            load_motion(args.drive)
-        except (RisTwinError, OSError, ValueError) as exc:
-            raise LiveError("--drive", args.drive, f"does not load: {exc}") from None
-    return {"forecast": True, "forecast_horizon_s": float(args.horizon), "forecast_margin_m": float(args.forecast_margin),
-            "forecast_source": args.forecast_source, "drive": args.drive, "drive_scale_percent": float(args.drive_scale),
-            "drive_direction": args.drive_direction, "drive_offset_s": float(args.drive_offset)}
-
-
-def _port(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = -1
-    if not 1 <= v <= 65535:  # noqa: PLR2004
-        raise argparse.ArgumentTypeError(f"--udp-port {text}: must be an integer in [1, 65535]")
-    return v
-
-
-def _idle(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and 0 <= v <= 1e6):  # noqa: PLR2004
-        raise argparse.ArgumentTypeError(f"--udp-idle-end {text}: must be a number of seconds in [0, 1e6]")
-    return v
-
-
-def _view(text: str) -> str:
-    from ris_twin.viz.errors import VizError
-    from ris_twin.viz.live_stream import parse_view
-
-    try:
-        parse_view(text)
-    except VizError as exc:
-        raise argparse.ArgumentTypeError(f"--view {text}: {exc.rule}") from None
-    return text
-
-
-def _rrd(text: str) -> str:
-    if not text.endswith(".rrd"):
-        raise argparse.ArgumentTypeError(f"--view-save {text}: must be a path ending in .rrd")
-    return text
-
-
-NOISE_LEVELS = {
-    "none": {"lvdt_noise_m": 0.0, "string_pot_noise_m": 0.0, "accel_noise": 0.0},
-    # rms noise of the thesis' instruments as a lab would see them (typical data-sheet orders)
-    "lab": {"lvdt_noise_m": 5e-5, "string_pot_noise_m": 2e-4, "accel_noise": 0.02},
-}
 
 
 def _run_name(motion: GroundMotion | str, scale: float, deg: float, replay: str | None) -> str:
@@ -242,77 +73,6 @@ def _viewer_params(args: argparse.Namespace) -> dict[str, Any]:
     return {"view": str(getattr(args, "view", "") or ""), "save": save}
 
 
-def _recorded_platform(bag: Path, runner: RunnerNode) -> PlatformParams | None:
-    """The platform the twin used: the run's test_info as recorded in the bag (a replay: the recorded
-    test's, not the command line's), else as the runner heard it. The bag first: the runner's latched
-    test_info subscription was seen to miss a short rate-max replay's announcements (3 of 9 runs)
-    while the twin and the recorder got them."""
-    from ris_twin.io import open_bag
-
-    docs: list[str] = []
-    try:
-        with open_bag(bag, strict=False) as reader:
-            name = runner.contract.topic("test_info").name
-            if name in reader.topics():
-                docs = [str(msg.data) for _t, _ns, msg in reader.read([name])]
-    except Exception:  # noqa: BLE001 - the summary must not fail the run
-        docs = []
-    heard = runner.infos.get(runner.run_id)
-    for text in [*reversed(docs), *([json.dumps(heard)] if heard else [])]:
-        try:
-            doc = json.loads(text)
-        except ValueError:
-            continue
-        info = parse_info(text) if isinstance(doc, dict) and doc.get("run_id") == runner.run_id else None
-        if info is not None:
-            return info[0]
-    return None
-
-
-def _forecast_summary(runner: RunnerNode, r: Any, echo: Any, *, on: bool) -> None:
-    """The first impact_forecast warning and its lead on the twin's first impact (none: nothing said)."""
-    warns = [(s, m) for k, lv, s, m in runner.raised if k == "impact_forecast" and lv > 0]
-    if not warns:
-        if on:
-            echo("impact forecast: no warning" + (f" (and the twin predicted an impact at t = {r.impact_time_s:.3f} s: "
-                                                  "a missed impact)" if r is not None and r.impact else ""))
-        return
-    t_w = float(warns[0][0] or "nan")
-    if r is not None and r.impact:
-        echo(f"impact forecast: first warning at t = {t_w:.3f} s, {r.impact_time_s - t_w:.2f} s before the twin's "
-             f"first impact (t = {r.impact_time_s:.3f} s); {len(warns)} warning(s)")
-    else:
-        echo(f"impact forecast: first warning at t = {t_w:.3f} s; the twin predicted no impact (a false warning, "
-             f"or the test stopped first); {len(warns)} warning(s)")
-
-
-def _summary(runner: RunnerNode, params: PlatformParams, bag: Path, echo: Any, *, given: bool = False,
-             forecast: bool = False) -> None:
-    from ris_twin.io import open_bag
-
-    params = params if given else (_recorded_platform(bag, runner) or params)
-    cols, rows = runner.table()
-    r = None
-    if rows.shape[0]:
-        ns = params.n_states
-        i_acc = cols.index("ddu_x")
-        r = response(params, rows[:, 0], rows[:, 1:1 + ns], rows[:, i_acc:i_acc + 3], np.zeros((rows.shape[0], 2)))
-        cab = rows[:, i_acc + 3:].reshape(rows.shape[0], -1, 2)  # the twin's eq 5.6 total accelerations
-        a_max_g = float(np.sqrt((cab**2).sum(axis=2)).max() / params.gravity)
-        hit = f"yes, at t = {r.impact_time_s:.4f} s (bearing {r.impact_bearing}, {r.impact_bowl} bowl)" if r.impact \
-            else "no"
-        echo(f"summary: {rows.shape[0]} samples, t = {rows[0, 0]:.4f} .. {rows[-1, 0]:.4f} s; a_max = "
-             f"{a_max_g:.4f} g, d_max = {r.d_max_m:.4f} m, theta_max = {r.theta_max_rad:.5f} rad, impact: {hit}")
-    _forecast_summary(runner, r, echo, on=forecast)
-    raised = sorted({(k, lv) for k, lv, _s, _m in runner.raised})
-    echo("alarms raised: " + (", ".join(f"{k} (level {lv})" for k, lv in raised) or "none"))
-    try:
-        counts = open_bag(bag, strict=False).topics()
-        echo(f"recorded {bag}: " + ", ".join(f"{k} {v.count}" for k, v in sorted(counts.items())))
-    except Exception as exc:  # noqa: BLE001 - the summary must not fail the run
-        echo(f"recorded bag {bag} not readable: {exc}")
-
-
 def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: GroundMotion | str, direction_deg: float,
              scale_percent: float, duration: float | None) -> int:
     """Run the twin live on ROS 2 and record it. Returns the exit code (0 = success).
@@ -338,11 +98,11 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
                              duration=duration, bag=bag)
         run_id = new_id()  # the run's identity: test_info announces it, every block carries it
         nodes["table_source"].update(run_id=run_id, wait_for_twin=True)
-        nodes["twin"].update(run_id=run_id, **_forecast_params(args))
-        given = _platform_override(args)
+        nodes["twin"].update(run_id=run_id, **forecast_params(args))
+        given = platform_override(args)
         if given:
             nodes["twin"]["keep_platform"] = True
-            _echo(f"live: the replay is twinned with the platform given by {', '.join(given)} (N = "
+            echo(f"live: the replay is twinned with the platform given by {', '.join(given)} (N = "
                   f"{params.n_cabinets}, e = ({params.ecc_x}, {params.ecc_y}) m), not the one the bag was recorded with")
         nodes["ris_recorder"].update(run_id=run_id)
         nodes["viewer"] = {**_viewer_params(args), "run_id": run_id}
@@ -352,13 +112,13 @@ def run_live(args: argparse.Namespace, *, params: PlatformParams, motion: Ground
         udp = getattr(args, "source", "table") == "udp"
         if udp:
             _udp_nodes(args, nodes, run_id)
-        status = _StatusLine(quiet=args.quiet)
+        status = StatusLine(quiet=args.quiet)
         total = _run_length(args, motion, duration) if (args.replay or args.rate == 0) and not udp else None
         runner_fn = _run_single if args.single_process else _run_processes
         code, runner = runner_fn(nodes, tmp, status, run_id, (params, float(args.sample_rate), total))
         status.done()
         if runner is not None:
-            _summary(runner, params, bag, _echo, given=bool(given), forecast=bool(getattr(args, "forecast", False)))
+            summary(runner, params, bag, echo, given=bool(given), forecast=bool(getattr(args, "forecast", False)))
             runner.destroy_node()
         return code
 
@@ -399,44 +159,6 @@ def _run_length(args: argparse.Namespace, motion: GroundMotion | str, duration: 
         return float(motion.duration)
     except Exception:  # noqa: BLE001 - progress is a nicety: without it the status has no ETA
         return None
-
-
-class _StatusLine:
-    """The live status on stdout: rewritten in place (``\r``) on a terminal, a plain line every
-    ``every_s`` otherwise; other lines (alarms, messages) first clear it."""
-
-    PERIOD_S = 0.5
-
-    def __init__(self, *, quiet: bool, every_s: float = 5.0) -> None:
-        self.quiet, self.every_s = quiet, every_s
-        self.tty = sys.stdout.isatty()
-        self.shown = False
-        self.last = -math.inf
-
-    def echo(self, text: str) -> None:
-        if self.quiet:
-            return
-        if self.shown:
-            sys.stdout.write("\r\x1b[K")
-            self.shown = False
-        _echo(text)
-
-    def show(self, line: str) -> None:
-        if self.quiet or not line:
-            return
-        if self.tty:
-            sys.stdout.write("\r" + line + "\x1b[K")
-            sys.stdout.flush()
-            self.shown = True
-        elif time.monotonic() - self.last >= self.every_s:
-            self.last = time.monotonic()
-            _echo(f"live: {line}")
-
-    def done(self) -> None:
-        if self.shown:
-            sys.stdout.write("\n")
-            sys.stdout.flush()
-            self.shown = False
 
 
 class _Stop:
@@ -489,54 +211,7 @@ def _init_free_domain(env: dict[str, str], echo: Any, run_id: str) -> tuple[Cont
     raise LiveError("ROS_DOMAIN_ID", tried, "every domain tried has another live run")
 
 
-def _start_view(nodes: dict[str, dict[str, Any]], echo: Any) -> Any:
-    """``--view spawn|web``: start the Rerun viewer here (so its address is printed) and give the viewer
-    node its URL; the process (None for a URL or no view). A web viewer ends with this process."""
-    mode = nodes["viewer"]["view"]
-    if mode not in ("spawn", "web"):
-        return None
-    from ris_twin.nodes._procs import _death_signal_hook
-    from ris_twin.viz.live_stream import start_viewer
-    from ris_twin.viz.rerun_scene import rerun_binary
-
-    proc, url, say = start_viewer(mode, rerun_bin=rerun_binary(), preexec=_death_signal_hook(os.getpid()))
-    nodes["viewer"]["view"] = url
-    echo(say + ("" if mode == "spawn" else " (it stops with ris-twin live; --view-save keeps the stream)"))
-    return proc
-
-
-def _stop_view(proc: Any) -> None:
-    if proc is not None and "--serve-web" in proc.args and proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(5.0)
-        except Exception:  # noqa: BLE001 - it is killed then
-            proc.kill()
-
-
-VIEW_END_WAIT_S = 20.0
-"""At the end of a run with a Rerun view or file, the viewer is given this long (wall) to show the twin's
-last rows and write its closing line: a viewer starved of CPU (nice +10 on a loaded machine) was seen
-to be seconds behind the twin."""
-
-
-def _wait_for_view(viewer: Child | None, params: dict[str, Any], stop: Any, exe: Any) -> None:
-    if viewer is None or not (params.get("view") or params.get("save")):
-        return
-    deadline = time.monotonic() + VIEW_END_WAIT_S
-    while not stop.flag.is_set() and time.monotonic() < deadline and viewer.poll() is None \
-            and "live view: " not in viewer.tail(40):
-        exe.spin_once(timeout_sec=0.1)
-
-
-def _viewer_figures(viewer: Child, echo: Any) -> None:
-    """Echo the viewer's last ``live view:`` line (what it showed and dropped), if it wrote one."""
-    lines = [ln for ln in viewer.tail(40).splitlines() if "live view: " in ln and "frames" in ln]
-    if lines:
-        echo(lines[-1][lines[-1].index("live view: "):])
-
-
-def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, run_id: str,
+def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: StatusLine, run_id: str,
                    run: tuple[PlatformParams, float, float | None]) -> tuple[int, RunnerNode | None]:
     echo = out.echo
     env = live_env()
@@ -544,7 +219,7 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
     os.environ[PROFILE_ENV] = env[PROFILE_ENV]  # this process' own participant on loopback too
     ctx, runner, exe = _init_free_domain(env, echo, run_id)
     runner.total_s = run[2]
-    runner.start_status(_StatusLine.PERIOD_S, out.show, run[0], run[1])
+    runner.start_status(StatusLine.PERIOD_S, out.show, run[0], run[1])
     stop = _Stop()
     mod = {"table_source": "table_source", "udp_source": "udp_source", "twin": "twin", "ris_recorder": "recorder",
            "viewer": "viewer"}
@@ -554,7 +229,7 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
     code, status, reason = 0, "completed", f"the {src_name} finished and the twin processed every sample"
     view_proc = None
     try:
-        view_proc = _start_view(nodes, echo)
+        view_proc = start_view(nodes, echo)
         files = {k: write_params(tmp / f"{k}.yaml", k, v) for k, v in nodes.items()}
         for key in ("viewer", "ris_recorder", "twin"):  # the viewer first: it imports the most
             kids[key] = Child(mod[key], files[key], tmp / f"{key}.log", env)
@@ -598,7 +273,7 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
         t_end = time.monotonic() + 0.5
         while time.monotonic() < t_end:
             exe.spin_once(timeout_sec=0.05)
-        _wait_for_view(kids.get("viewer"), nodes.get("viewer", {}), stop, exe)
+        wait_for_view(kids.get("viewer"), nodes.get("viewer", {}), stop, exe)
         if stop.flag.is_set():
             echo("live: interrupted, stopping the nodes")
             code, status, reason = 130, "interrupted", "ris-twin live stopped by a signal (Ctrl-C or SIGTERM)"
@@ -624,16 +299,16 @@ def _run_processes(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine
         for key in (src, "twin", "ris_recorder", "viewer"):
             if key in kids:
                 kids[key].stop()
-        _stop_view(view_proc)
+        stop_view(view_proc)
         if "viewer" in kids:
-            _viewer_figures(kids["viewer"], echo)
+            viewer_figures(kids["viewer"], echo)
         stop.restore()
         exe.shutdown()
         rclpy.try_shutdown(context=ctx)
     return code, runner
 
 
-def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, run_id: str,
+def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: StatusLine, run_id: str,
                 run: tuple[PlatformParams, float, float | None]) -> tuple[int, RunnerNode | None]:
     from ris_twin.nodes.recorder import Recorder
     from ris_twin.nodes.table_source import TableSource
@@ -649,7 +324,7 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, r
     probe_exe.shutdown()
     runner.destroy_node()
     rclpy.try_shutdown(context=ctx)
-    view_proc = _start_view(nodes, echo)
+    view_proc = start_view(nodes, echo)
     files = [str(write_params(tmp / f"{k}.yaml", k, v)) for k, v in nodes.items()]
     argv = ["--ros-args", *[x for f in files for x in ("--params-file", f)]]
     rclpy.init(args=argv, domain_id=int(env["ROS_DOMAIN_ID"]))
@@ -659,7 +334,7 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, r
     try:
         runner = RunnerNode(echo, run_id)
         runner.total_s = run[2]
-        runner.start_status(_StatusLine.PERIOD_S, out.show, run[0], run[1])
+        runner.start_status(StatusLine.PERIOD_S, out.show, run[0], run[1])
         recorder, twin, viewer = Recorder(), TwinNode(), ViewerNode()
         made += [runner, recorder, twin, viewer]
         for n in made:
@@ -696,5 +371,5 @@ def _run_single(nodes: dict[str, dict[str, Any]], tmp: Path, out: _StatusLine, r
                 n.destroy_node()
         exe.shutdown()
         rclpy.try_shutdown()
-        _stop_view(view_proc)
+        stop_view(view_proc)
     return code, (made[0] if made else None)

@@ -36,7 +36,8 @@ from ris_twin.nodes._params import ParamSpec, declare
 from ris_twin.nodes._qos import qos_profile, seconds_from_stamp, stamp_from_seconds
 from ris_twin.nodes._watchdog import install_parent_watchdog
 from ris_twin.viz.errors import VizError
-from ris_twin.viz.live_stream import LiveStream, LiveViewConfig, open_stream, parse_view
+from ris_twin.viz.live_stream import LiveStream, LiveViewConfig
+from ris_twin.viz.viewer_process import open_stream, parse_view
 from ris_twin.viz.markers import forecast_markers, forecast_view, scene_markers
 
 __all__ = ["VIEWER_PARAMS", "ViewerNode", "main"]

@@ -27,7 +27,6 @@ import numpy as np
 from scipy.signal import correlate
 
 from ris_twin.motion import components
-from ris_twin.motion.ground_motion import cumulative_trapezoid
 from ris_twin.twin.errors import TwinError
 
 if TYPE_CHECKING:

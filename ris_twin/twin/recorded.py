@@ -1,8 +1,9 @@
 """A recorded run read from a bag: the test, the DAQ streams, the twin's samples, the alarms.
 
 Two linear walks over the file, every topic in the same walk (a walk per topic would decompress the
-file once per topic). The first (:func:`scan_run`) decodes nothing but test_info: it reads the
-shape and the first/last stamp of every sample block from its raw CDR bytes. The second decodes
+file once per topic). The first (:func:`ris_twin.twin.run_scan.scan_run`, re-exported here) decodes
+nothing but test_info: it reads the shape and the first/last stamp of every sample block from its
+raw CDR bytes. The second decodes
 only the topics used; the 50 Hz /ris/twin/alarms (the full status at every tick) only when its
 bytes change, and of the alarms only the transitions are kept.
 
@@ -18,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import math
-import struct
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -27,10 +27,12 @@ import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from ris_twin.errors import RisTwinError
-from ris_twin.io import BagError, MissingTopicsError, decode_block, load_contract, open_bag
+from ris_twin.io import BagError, MissingTopicsError, decode_block, load_contract
 from ris_twin.model import load_preset
 from ris_twin.model.params import params_from_dict
 from ris_twin.twin.errors import TwinError
+from ris_twin.twin.run_scan import (BLOCK_KEYS, POSE_KEYS, RunScan, contract_names, open_strict, scan_run, scan_walk,
+                                    topic_types)
 from ris_twin.twin.test_info import info_doc
 
 if TYPE_CHECKING:
@@ -44,8 +46,6 @@ __all__ = ["Alarm", "Block", "RunData", "RunScan", "RunStream", "load_run", "sca
 
 log = logging.getLogger(__name__)
 
-_BLOCK_KEYS = ("table_motion", "string_pots", "platform_accel", "twin_block")
-_POSE_KEYS = ("measured_pose",)
 LEVELS = ("OK", "WARN", "ERROR", "STALE")
 
 
@@ -174,136 +174,6 @@ def _alarm_transitions(msg: Any, last: dict[str, tuple[int, str]], alarms: list[
         alarms.append(Alarm(t, kind, lv, s.message))
 
 
-def _block_head(raw: bytes) -> tuple[int, int, float, float] | None:
-    """(k, c, first stamp, last stamp) of a Float64MultiArray block from its CDR bytes, without
-    decoding it (the stamps are NaN for an empty block); None if malformed.
-
-    CDR (little or big endian by the encapsulation header): layout.dim is a sequence of
-    (string label, uint32 size, uint32 stride), then uint32 data_offset and the float64 sequence
-    (uint32 length, then the values 8-aligned); strings are uint32 length (with the NUL) + bytes;
-    alignment is relative to the end of the 4-byte header.
-    """
-    if len(raw) < 12:  # noqa: PLR2004
-        return None
-    order = "<" if raw[1] == 1 else ">"
-    off = 4
-
-    def u32() -> int:
-        nonlocal off
-        off += (-(off - 4)) % 4
-        (v,) = struct.unpack_from(order + "I", raw, off)
-        off += 4
-        return int(v)
-
-    try:
-        if u32() != 2:  # noqa: PLR2004
-            return None
-        sizes = []
-        for _ in range(2):
-            n = u32()  # the label's length (not `off += u32()`: u32 moves `off` itself)
-            off += n
-            sizes.append(u32())
-            u32()  # stride
-        k, c = sizes
-        u32()  # data_offset
-        if u32() < k * c or k == 0 or c == 0:
-            return (k, c, math.nan, math.nan) if k * c == 0 else None
-        off += (-(off - 4)) % 8
-        (t0,) = struct.unpack_from(order + "d", raw, off)
-        (t1,) = struct.unpack_from(order + "d", raw, off + 8 * (k - 1) * c)
-        return k, c, float(t0), float(t1)
-    except struct.error:
-        return None
-
-
-def _header_stamp(raw: bytes) -> float:
-    """The header stamp (s) of a message that starts with std_msgs/Header, from its CDR bytes."""
-    if len(raw) < 12:  # noqa: PLR2004
-        return math.nan
-    sec, nsec = struct.unpack_from(("<" if raw[1] == 1 else ">") + "iI", raw, 4)
-    return sec + nsec * 1e-9
-
-
-@dataclass(frozen=True, slots=True)
-class RunScan:
-    """What the first walk over a bag learns from the raw bytes, decoding nothing but test_info.
-
-    Attributes:
-        topics: name -> ROS type of every topic of the bag.
-        shapes: block key -> (rows, columns) summed over its blocks.
-        first, last: stamped key (blocks and measured_pose) -> first / last sample stamp (s).
-        info_text: the /ris/test_info JSON text (the last one), or None.
-        warnings: what went wrong while walking.
-    """
-
-    topics: dict[str, str]
-    shapes: dict[str, tuple[int, int]]
-    first: dict[str, float]
-    last: dict[str, float]
-    info_text: str | None
-    warnings: tuple[str, ...] = ()
-
-
-def _topic_types(reader: Any) -> dict[str, str]:
-    """Topic name -> ROS type of every channel the reader's last walk saw."""
-    return {ch.topic: (sc.schemas[ch.schema_id].name if ch.schema_id in sc.schemas else "")
-            for sc in reader.scans.values() for ch in sc.channels.values()}
-
-
-def _scan_walk(reader: Any, names: dict[str, str], ts: Any) -> RunScan:
-    rows: dict[str, list[int]] = {}
-    first: dict[str, float] = {}
-    last: dict[str, float] = {}
-    info: str | None = None
-    warn: list[str] = []
-    try:
-        for topic, _ns, raw in reader.read(raw=True):  # all topics: read(topics=) would walk once more to check them
-            key = names.get(topic)
-            if key is None:
-                continue
-            if key == "test_info":
-                try:
-                    info = ts.deserialize_cdr(raw, "std_msgs/msg/String").data
-                except Exception:  # noqa: BLE001, S112 - the second walk reports undecodable messages
-                    continue
-                continue
-            if key in _POSE_KEYS:
-                t0 = t1 = _header_stamp(raw)
-            else:
-                head = _block_head(raw)
-                if head is None:
-                    continue
-                r = rows.setdefault(key, [0, head[1]])
-                r[0] += head[0]
-                t0, t1 = head[2], head[3]
-            if math.isfinite(t0):
-                first[key] = min(first.get(key, t0), t0)
-            if math.isfinite(t1):
-                last[key] = max(last.get(key, t1), t1)
-    except BagError as exc:
-        warn.append(f"bag read stopped early: {exc}")
-    topics = _topic_types(reader)
-    return RunScan(topics, {k: (v[0], v[1]) for k, v in rows.items()}, first, last, info, tuple(warn))
-
-
-def _names() -> dict[str, str]:
-    c = load_contract()
-    return {c.topic(k).name: k for k in (*_BLOCK_KEYS, *_POSE_KEYS, "test_info", "alarms")}
-
-
-def _open(path: str | Path) -> Any:
-    return open_bag(path, strict=True)
-
-
-def scan_run(path: str | Path) -> RunScan:
-    """The first walk alone (block shapes, stamp ranges, test_info, topics) of a bag.
-
-    Raises:
-        BagError: no such bag.
-    """
-    return _scan_walk(_open(path), _names(), get_typestore(Stores.ROS2_JAZZY))
-
-
 def _decoded(reader: Any, names: dict[str, str], ts: Any, src: str, alarms: list[Alarm], warnings: list[str]
              ) -> Iterator[tuple[str, Any]]:
     """The second walk: (key, payload) of the messages used, in bag order: blocks as their (k, c)
@@ -329,7 +199,7 @@ def _decoded(reader: Any, names: dict[str, str], ts: Any, src: str, alarms: list
             except Exception as exc:  # noqa: BLE001 - any decoder failure names the message
                 warnings.append(f"{topic}: undecodable message skipped ({exc})")
                 continue
-            if key in _BLOCK_KEYS:
+            if key in BLOCK_KEYS:
                 cc, a = decode_block(msg, source=f"{src} {topic}")
                 if key not in cols:
                     cols[key] = cc
@@ -337,7 +207,7 @@ def _decoded(reader: Any, names: dict[str, str], ts: Any, src: str, alarms: list
                     warnings.append(f"{topic}: a block with columns {list(cc)} differs from {list(cols[key])}; skipped")
                     continue
                 yield key, (cc, a)
-            elif key in _POSE_KEYS:
+            elif key in POSE_KEYS:
                 st, p = msg.header.stamp, msg.pose
                 yield key, (st.sec + st.nanosec * 1e-9, p.position.x, p.position.y,
                             _quat_yaw(p.orientation.z, p.orientation.w))
@@ -392,11 +262,11 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
         MissingTopicsError: a needed topic is absent (the message lists what the bag holds).
         BagError: no such bag. TwinError: an unusable test_info.
     """
-    names = _names()
+    names = contract_names()
     src = str(path)
-    reader = _open(path)
+    reader = open_strict(path)
     ts = get_typestore(Stores.ROS2_JAZZY)
-    shapes = _scan_walk(reader, {n: k for n, k in names.items() if k in _BLOCK_KEYS}, ts).shapes
+    shapes = scan_walk(reader, {n: k for n, k in names.items() if k in BLOCK_KEYS}, ts).shapes
     buffers = {k: np.empty(shape) for k, shape in shapes.items()}
     filled = dict.fromkeys(buffers, 0)
     parts: dict[str, list[NDArray[np.float64]]] = {}
@@ -406,7 +276,7 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
     warnings: list[str] = []
     info_text: str | None = None
     for key, payload in _decoded(reader, names, ts, src, alarms, warnings):
-        if key in _BLOCK_KEYS:
+        if key in BLOCK_KEYS:
             cols[key], a = payload
             at = filled.get(key, 0)
             buf = buffers.get(key)
@@ -415,11 +285,11 @@ def load_run(path: str | Path, *, purpose: str = "ris-twin view", need: tuple[st
             else:
                 buf[at:at + a.shape[0]] = a
                 filled[key] = at + a.shape[0]
-        elif key in _POSE_KEYS:
+        elif key in POSE_KEYS:
             poses.setdefault(key, []).append(payload)
         else:
             info_text = payload
-    topics = _topic_types(reader)  # from the walk's scan: no third walk
+    topics = topic_types(reader)  # from the walk's scan: no third walk
     for k, buf in buffers.items():  # the preallocated rows first, then anything unforeseen
         if filled[k] or k in parts:
             parts[k] = [buf[:filled[k]], *parts.get(k, [])]
@@ -467,10 +337,10 @@ class RunStream:
             raise TwinError("RunStream(window_s, max_pending_s)", (window_s, max_pending_s),
                            "must be > 0 and max_pending_s >= window_s")
         self.path, self.window_s, self.max_pending_s = Path(path), float(window_s), float(max_pending_s)
-        self._names = _names()
-        self._reader = _open(path)
+        self._names = contract_names()
+        self._reader = open_strict(path)
         self._ts = get_typestore(Stores.ROS2_JAZZY)
-        self.scan = _scan_walk(self._reader, {n: k for n, k in self._names.items() if k != "alarms"}, self._ts)
+        self.scan = scan_walk(self._reader, {n: k for n, k in self._names.items() if k != "alarms"}, self._ts)
         self.alarms: list[Alarm] = []
         self.warnings: list[str] = []
         missing = [load_contract().topic(k).name for k in need if not self.scan.shapes.get(k, (0, 0))[0]]
@@ -505,7 +375,7 @@ class RunStream:
         for key, payload in _decoded(self._reader, self._names, self._ts, str(self.path), self.alarms, self.warnings):
             if key == "test_info":
                 continue
-            if key in _BLOCK_KEYS:
+            if key in BLOCK_KEYS:
                 cols[key], a = payload
                 if a.shape[0] == 0:
                     continue
@@ -532,7 +402,7 @@ class RunStream:
             inside = a[:, 0] < edge
             win = a[inside] if not inside.all() else a
             parts[:] = [a[~inside]] if not inside.all() else []
-            if key in _BLOCK_KEYS:
+            if key in BLOCK_KEYS:
                 blocks[key] = Block(cols[key], win)
             else:
                 poses[key] = win

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from ris_twin.io import load_contract, open_bag
 from ris_twin.twin.errors import TwinError
-from ris_twin.twin.recorded import _block_head
+from ris_twin.twin.run_scan import block_head
 from ris_twin.twin.test_info import info_doc
 
 __all__ = ["FINAL_STATUSES", "KIND", "STATUSES", "RunStatus", "RunTracker", "json_run", "parse_status", "read_run_status"]
@@ -164,7 +164,7 @@ class RunTracker:
         """Take one recorded message (CDR bytes); malformed ones are ignored."""
         key = self._key.get(topic)
         if key in ("twin_block", "table_motion"):
-            head = _block_head(raw)
+            head = block_head(raw)
             if head is None:
                 return
             empty = head[0] == 0

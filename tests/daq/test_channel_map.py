@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from ris_twin.daq import DaqError, Zeroing, load_channel_map, thesis_map_path
-from ris_twin.daq.channel_map import G, convert_all, parse_channel_map
+from ris_twin.daq.channel_map import G, parse_channel_map
+from ris_twin.daq.zeroing import convert_all
 from ris_twin.model import load_preset
 from ris_twin.motion import load_motion
 from ris_twin.sensors import SensorNoise

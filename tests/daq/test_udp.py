@@ -14,9 +14,9 @@ from ris_twin.daq.channel_map import (
     COUNTER_UNITS,
     COUNTERS,
     DTYPES,
-    convert_all,
 )
 from ris_twin.daq.sender import Datagram, Faults, datagrams, pack
+from ris_twin.daq.zeroing import convert_all
 from ris_twin.daq.udp import (
     RESTART,
     BlockAssembler,

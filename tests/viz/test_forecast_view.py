@@ -19,7 +19,8 @@ from ris_twin.model import bearing_positions, load_preset
 from ris_twin.twin.recorded import load_run
 from ris_twin.viz import scene_log
 from ris_twin.viz.errors import VizError
-from ris_twin.viz.live_stream import LiveStream, LiveViewConfig, open_stream, parse_view
+from ris_twin.viz.live_stream import LiveStream, LiveViewConfig
+from ris_twin.viz.viewer_process import open_stream, parse_view
 from ris_twin.viz.markers import (
     ADD,
     DELETE,
