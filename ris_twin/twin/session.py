@@ -57,10 +57,10 @@ __all__ = ["END_OF_RUN", "SESSION_KINDS", "SessionConfig", "TwinCore"]
 _log = logging.getLogger(__name__)
 
 HOLD_S = 0.25
+"""Table rows wait at most this long (wall time) for their sensor rows."""
 SENSOR_LAG_S = 2.0
 """Table rows wait at most this long (s of stamps) for an expected sensor stream; then they go on without it
 (health WARN naming it): a sensor stream that stops must not stall the twin."""
-"""Table rows wait at most this long (wall time) for their sensor rows."""
 
 SESSION_KINDS = ("restart", "foreign_run")
 """Alarm kinds of the session, beside the engine's ``ALARM_KINDS``."""
