@@ -9,12 +9,22 @@ The on-disk cache: numba's default is ``__pycache__`` beside the sources, which 
 install cannot write and a fresh clone does not have. Unless the user set ``NUMBA_CACHE_DIR``, this
 module sets it (before importing numba, which reads it at import) to :func:`default_cache_dir`:
 ``$XDG_CACHE_HOME/ris_twin/numba``, else ``~/.cache/ris_twin/numba``, else a private per-user
-directory under the system temp dir. Being in ``os.environ`` it also reaches child processes (the
-live twin's nodes) and applies to every numba user of the process (numba keeps one cache directory;
-each source directory gets its own sub-directory in it). ``python -m ris_twin.warm`` fills it.
+directory under the system temp dir, and in it a sub-directory named by :func:`source_key`, a hash of
+every kernel source file. Being in ``os.environ`` it also reaches child processes (the live twin's
+nodes) and applies to every numba user of the process (numba keeps one cache directory; each source
+directory gets its own sub-directory in it). ``python -m ris_twin.warm`` fills it.
+
+Why the hash: numba invalidates a cached kernel when *its own* file changes, not when a kernel it
+calls from another file does. ``model/_lanes.py`` calls ``model/_kernels._g_over_r``: measured here,
+after halving the cone's gradient in ``_kernels.py`` the scalar stepper changed (|u|max 0.1175 ->
+0.1020 m) while the lane kernel loaded from the cache kept the old gradient (d_max 0.14607 m, 0.11777
+with a fresh cache): after an update the sweep and the twin would silently disagree. Keyed by the
+sources, a changed kernel file starts a fresh cache. A ``NUMBA_CACHE_DIR`` set by the user is used
+as it is (their choice, their hazard: clear it after changing a kernel).
 """
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import logging
 import os
@@ -27,10 +37,28 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-__all__ = ["CACHE_DIR", "HAVE_NUMBA", "compiled_signatures", "default_cache_dir", "kernels", "njit"]
+__all__ = ["CACHE_DIR", "HAVE_NUMBA", "KERNEL_SOURCES", "compiled_signatures", "default_cache_dir", "kernels", "njit",
+           "source_key"]
 
 _log = logging.getLogger(__name__)
 _KERNELS: list[Any] = []  # every function decorated by njit, in decoration order
+
+KERNEL_SOURCES = ("model/_kernels.py", "model/_lanes.py", "sensors/_kernels.py")
+"""Every file of the package with numba kernels, relative to it (a test holds it to :func:`kernels`)."""
+
+
+def source_key(root: Path | None = None) -> str:
+    """12 hex digits of the SHA-256 of the kernel sources (``KERNEL_SOURCES`` under ``root``, default
+    this package); a missing file counts as its name alone."""
+    base = Path(__file__).resolve().parent if root is None else root
+    h = hashlib.sha256()
+    for rel in KERNEL_SOURCES:
+        h.update(rel.encode() + b"\0")
+        try:
+            h.update((base / rel).read_bytes())
+        except OSError:
+            h.update(b"missing")
+    return h.hexdigest()[:12]
 
 
 def _writable(path: Path, *, private: bool = False) -> bool:
@@ -99,9 +127,10 @@ def _configure_cache() -> str | None:
     user = os.environ.get("NUMBA_CACHE_DIR", "")
     if user:
         return user
-    path = default_cache_dir()
-    if path is None:
+    base = default_cache_dir()
+    if base is None:
         return None
+    path = os.path.join(base, source_key())  # a changed kernel file starts a fresh cache (module docstring)
     os.environ["NUMBA_CACHE_DIR"] = path
     config = sys.modules.get("numba.core.config")
     if config is not None and not getattr(config, "CACHE_DIR", ""):

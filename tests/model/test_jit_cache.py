@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import pytest
 
 from ris_twin import _jit
-from ris_twin._jit import default_cache_dir
+from ris_twin._jit import default_cache_dir, source_key
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -92,8 +92,9 @@ RUN_KERNEL = """
 
 @pytest.mark.skipif(not JIT, reason="numba JIT off: no cache")
 def test_numba_writes_its_cache_under_xdg_cache_home(tmp_path: Path) -> None:
-    """_jit is the first importer of numba, so the directory it sets is the one numba uses."""
-    expected = str(tmp_path / "ris_twin" / "numba")
+    """_jit is the first importer of numba, so the directory it sets is the one numba uses: the
+    kernel sources' key under ris_twin/numba."""
+    expected = str(tmp_path / "ris_twin" / "numba" / source_key())
     assert _child(RUN_KERNEL, {"XDG_CACHE_HOME": str(tmp_path)}) == [expected, expected]
     names = {p.suffix for p in (tmp_path / "ris_twin" / "numba").rglob("_kernels.*")}
     assert {".nbi", ".nbc"} <= names
@@ -110,7 +111,7 @@ def test_user_numba_cache_dir_is_kept(tmp_path: Path) -> None:
 @pytest.mark.skipif(not JIT, reason="numba JIT off: no cache")
 def test_numba_imported_first_still_gets_the_directory(tmp_path: Path) -> None:
     """Another library imported numba before us: our kernels are still cached in our directory."""
-    expected = str(tmp_path / "ris_twin" / "numba")
+    expected = str(tmp_path / "ris_twin" / "numba" / source_key())
     assert _child("\n    import numba" + RUN_KERNEL, {"XDG_CACHE_HOME": str(tmp_path)}) == [expected, expected]
     assert list((tmp_path / "ris_twin" / "numba").rglob("*.nbc"))
 
@@ -123,3 +124,37 @@ def test_every_kernel_is_registered() -> None:
     assert {"ris_twin.model._kernels.rhs_into", "ris_twin.model._kernels.rk4_block",
             "ris_twin.model._kernels.rhs_many", "ris_twin.sensors._kernels.newton_poses"} <= names
     assert len(_jit.kernels()) == len(names)
+
+
+def test_kernel_sources_are_every_file_with_kernels() -> None:
+    import importlib
+    import pkgutil
+    from pathlib import Path
+
+    import ris_twin
+
+    for m in pkgutil.walk_packages(ris_twin.__path__, "ris_twin."):
+        importlib.import_module(m.name)
+    root = Path(_jit.__file__).resolve().parent
+    files = {Path(sys.modules[k.__module__].__file__).resolve().relative_to(root).as_posix() for k in _jit.kernels()}
+    assert files == set(_jit.KERNEL_SOURCES)
+
+
+def test_a_changed_kernel_file_changes_the_cache_key(tmp_path: Path) -> None:
+    """numba does not invalidate a cached kernel when a kernel it calls from another file changes
+    (measured: the lane kernel kept a halved cone gradient's predecessor, docs in ``_jit``), so the
+    cache directory is keyed by every kernel source: any edit to any of them starts a fresh one."""
+    from pathlib import Path
+
+    root = Path(_jit.__file__).resolve().parent
+    for rel in _jit.KERNEL_SOURCES:
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_bytes((root / rel).read_bytes())
+    assert source_key(tmp_path) == source_key()
+    keys = {source_key()}
+    for rel in _jit.KERNEL_SOURCES:
+        f = tmp_path / rel
+        f.write_bytes(f.read_bytes() + b"\n# edited\n")
+        keys.add(source_key(tmp_path))
+    assert len(keys) == 1 + len(_jit.KERNEL_SOURCES)
+    assert len(source_key()) == 12 and int(source_key(), 16) >= 0
