@@ -2,7 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
+import threading
 import shutil
 import subprocess
 import sys
@@ -93,13 +96,14 @@ def test_cli_search_errors_are_one_line(sweep_parser, short_records, tmp_path, c
     assert fragment in err and len(err.splitlines()) == 1
 
 
-@pytest.fixture(scope="module")
-def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """A Dask scheduler and two single-threaded workers, each its own process, on 127.0.0.1."""
+@contextlib.contextmanager
+def _cluster(d: Path, workers: int) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
+    """A Dask scheduler and ``workers`` single-threaded workers, each its own process, on 127.0.0.1:
+    (scheduler address, the worker processes)."""
     dask = shutil.which("dask", path=os.path.dirname(sys.executable))
     if dask is None:
         pytest.fail("the dask command is not installed beside this Python (requirements.txt: distributed)")
-    d = tmp_path_factory.mktemp("dask")
+    d.mkdir(parents=True, exist_ok=True)
     sched_file = d / "scheduler.json"
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
     procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
@@ -109,25 +113,35 @@ def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         deadline = time.monotonic() + 60
         while not sched_file.is_file() and time.monotonic() < deadline:
             time.sleep(0.2)
-        for _ in range(2):
+        assert sched_file.is_file(), "the dask scheduler did not start within 60 s"
+        for _ in range(workers):
             procs.append(subprocess.Popen([dask, "worker", "--scheduler-file", str(sched_file), "--nthreads", "1",
-                                           "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1"],
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+                                           "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1",
+                                           "--no-nanny"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                          env=env))
         from dask.distributed import Client
 
         with Client(scheduler_file=str(sched_file), timeout=60) as client:
-            client.wait_for_workers(2, timeout=90)
+            client.wait_for_workers(workers, timeout=90)
             addr = client.scheduler.address
-            assert len(client.scheduler_info()["workers"]) == 2
-        yield addr
+            assert len(client.scheduler_info()["workers"]) == workers
+        yield addr, procs[1:]
     finally:
         for p in reversed(procs):
-            p.terminate()
+            if p.poll() is None:
+                p.terminate()
         for p in procs:
             try:
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A Dask scheduler and two single-threaded workers, each its own process, on 127.0.0.1."""
+    with _cluster(tmp_path_factory.mktemp("dask"), 2) as (addr, _workers):
+        yield addr
 
 
 def test_dask_cluster_of_processes_gives_the_local_bits(local_run, records, dask_cluster: str, tmp_path: Path,
@@ -139,5 +153,42 @@ def test_dask_cluster_of_processes_gives_the_local_bits(local_run, records, dask
     assert len(ida._groups([("r", 1, 0.0, 90.0)] * 8, 2)) == 4
     remote = run_ida(records, [1, 2], [0.0, 0.24], [90.0], tmp_path, opts=OPTS, scheduler=dask_cluster,
                      figures=False)
+    pd.testing.assert_frame_equal(remote.capacities, res.capacities, check_exact=True)
+    pd.testing.assert_frame_equal(remote.results, res.results, check_exact=True)
+
+
+def test_a_worker_killed_mid_task_changes_no_bit(local_run, records, tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch):
+    """A worker SIGKILLed while it searches a group: the scheduler gives the group to the other worker,
+    which searches it from the start, and the study's tables are the local ones, bit for bit (every
+    group is deterministic; a lost task leaves nothing half-written: results are kept by the client)."""
+    _out, res = local_run
+    from dask.distributed import Client
+
+    from ris_twin.study import ida
+
+    monkeypatch.setattr(ida, "GROUP_MIN", 2)
+    with _cluster(tmp_path / "dask", 2) as (addr, workers):
+        killed: list[int] = []
+
+        def kill_the_first_busy_worker() -> None:
+            with Client(addr, timeout=30) as client:
+                by_pid = {pid: a for a, pid in client.run(os.getpid).items()}
+                deadline = time.monotonic() + 120
+                while time.monotonic() < deadline:
+                    busy = {a for a, keys in client.processing().items() if keys}
+                    for p in workers:
+                        if by_pid.get(p.pid) in busy:
+                            os.kill(p.pid, signal.SIGKILL)
+                            killed.append(p.pid)
+                            return
+                    time.sleep(0.02)
+
+        killer = threading.Thread(target=kill_the_first_busy_worker)
+        killer.start()
+        remote = run_ida(records, [1, 2], [0.0, 0.24], [90.0], tmp_path / "out", opts=OPTS, scheduler=addr,
+                         figures=False)
+        killer.join()
+        assert len(killed) == 1 and sum(p.poll() is None for p in workers) == 1  # one worker did die mid-run
     pd.testing.assert_frame_equal(remote.capacities, res.capacities, check_exact=True)
     pd.testing.assert_frame_equal(remote.results, res.results, check_exact=True)
