@@ -31,6 +31,15 @@ def _exc(motion, deg):
     return Excitation(motion.dt, components(motion.ag, deg))
 
 
+def _digest(p, motion: str, disp: float) -> str:
+    """sha256 of states + acc bytes: realtime, dt = 1 ms, at most 10 s, 90 deg; the pulse (``disp`` at
+    75 cm/s) or verteq2 at 50 %."""
+    m = load_motion(f"pulse:disp={disp:g},vel=0.75") if motion == "pulse" else verteq2().scaled(50.0)
+    tr = simulate(p, _exc(m, 90.0), solver="realtime", dt=1e-3, duration=min(m.duration, 10.0))
+    raw = np.ascontiguousarray(tr.states).tobytes() + np.ascontiguousarray(tr.acc).tobytes()
+    return hashlib.sha256(raw).hexdigest()
+
+
 # -- the default (bare steel) is unchanged ------------------------------------------------------------
 
 # sha256 of states + acc bytes, computed with the code before the rolling model was added
@@ -46,10 +55,7 @@ BEFORE = {
 
 @pytest.mark.parametrize(("preset", "motion"), sorted(BEFORE))
 def test_bare_steel_presets_are_bit_for_bit_unchanged(preset, motion):
-    m = load_motion("pulse:disp=0.15,vel=0.75") if motion == "pulse" else verteq2().scaled(50.0)
-    tr = simulate(load_preset(preset), _exc(m, 90.0), solver="realtime", dt=1e-3, duration=min(m.duration, 10.0))
-    digest = hashlib.sha256(np.ascontiguousarray(tr.states).tobytes() + np.ascontiguousarray(tr.acc).tobytes())
-    assert digest.hexdigest() == BEFORE[(preset, motion)]
+    assert _digest(load_preset(preset), motion, 0.15) == BEFORE[(preset, motion)]
 
 
 def test_bare_steel_reference_solver_is_unchanged():
@@ -87,13 +93,15 @@ def test_damped_zeta_within_3_points_of_table_3_1(target):
 def test_only_the_anisotropy_separates_the_two_directions(n):
     """Table 3.1 damps 5.5 (single) and 6.9 (ganged) points more side to side than front to back.
     With an isotropic liner the model's two directions differ by less than half a point (the bowl is
-    axisymmetric and every force scales with the ball's load); the fitted anisotropy opens the gap."""
+    axisymmetric and every force scales with the ball's load); the fitted anisotropy opens the gap to
+    the table's within 1.5 points, half the 3-point target (measured: 4.6 and 7.4 points)."""
     p = load_preset(PRESET[n])
+    fb, ss = (t for t in TABLE_3_1_DAMPED if t.n_cabinets == n)
     iso = p.replace(damping=replace(p.damping, anisotropy=1.0))
-    z_fb, z_ss = (pulse_characteristics(iso, deg, disp=0.20)[1] for deg in (0.0, 90.0))
+    z_fb, z_ss = (pulse_characteristics(iso, t.direction_deg, disp=0.20)[1] for t in (fb, ss))
     assert abs(z_ss - z_fb) < 0.005
-    z_fb, z_ss = (pulse_characteristics(p, deg, disp=0.20)[1] for deg in (0.0, 90.0))
-    assert 0.035 < z_ss - z_fb < 0.09
+    z_fb, z_ss = (pulse_characteristics(p, t.direction_deg, disp=0.20)[1] for t in (fb, ss))
+    assert abs((z_ss - z_fb) - (ss.damping_ratio - fb.damping_ratio)) <= 0.015
 
 
 # sha256 (as BEFORE, 20-cm pulse and verteq2 at 50 %, 90 deg) of the lined dishes with the isotropic
@@ -112,10 +120,7 @@ def test_isotropic_liner_is_bit_for_bit_unchanged(preset, motion):
     damp = DampingParams(model="rolling", mu_r=0.06842, load_exponent=0.5524, load_ref=1765.8, v_reg=0.005,
                          c_exterior=472.2, c_interior=944.4, anisotropy=1.0)
     p = load_preset(preset).replace(bowl=bowl, damping=damp)
-    m = load_motion("pulse:disp=0.2,vel=0.75") if motion == "pulse" else verteq2().scaled(50.0)
-    tr = simulate(p, _exc(m, 90.0), solver="realtime", dt=1e-3, duration=min(m.duration, 10.0))
-    digest = hashlib.sha256(np.ascontiguousarray(tr.states).tobytes() + np.ascontiguousarray(tr.acc).tobytes())
-    assert digest.hexdigest() == ISOTROPIC_BEFORE[(preset, motion)]
+    assert _digest(p, motion, 0.2) == ISOTROPIC_BEFORE[(preset, motion)]
 
 
 def test_damped_dishes_damp_far_more_than_bare_steel():
