@@ -159,7 +159,8 @@ def test_dask_cluster_of_processes_gives_the_local_bits(local_run, records, dask
 
 def test_a_worker_killed_mid_task_changes_no_bit(local_run, records, tmp_path: Path,
                                                  monkeypatch: pytest.MonkeyPatch):
-    """A worker SIGKILLed while it searches a group: the scheduler gives the group to the other worker,
+    """A worker SIGKILLed while it searches a group: the scheduler takes the group back (a processing ->
+    released transition, which only a lost worker or a cancel makes) and gives it to the other worker,
     which searches it from the start, and the study's tables are the local ones, bit for bit (every
     group is deterministic; a lost task leaves nothing half-written: results are kept by the client)."""
     _out, res = local_run
@@ -190,5 +191,9 @@ def test_a_worker_killed_mid_task_changes_no_bit(local_run, records, tmp_path: P
                          figures=False)
         killer.join()
         assert len(killed) == 1 and sum(p.poll() is None for p in workers) == 1  # one worker did die mid-run
+        with Client(addr, timeout=30) as client:  # and a task it was running was taken back and rerun
+            lost = client.run_on_scheduler(lambda dask_scheduler: sum(
+                t.start == "processing" and t.finish == "released" for t in dask_scheduler.transition_log))
+        assert lost >= 1
     pd.testing.assert_frame_equal(remote.capacities, res.capacities, check_exact=True)
     pd.testing.assert_frame_equal(remote.results, res.results, check_exact=True)
