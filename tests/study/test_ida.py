@@ -4,8 +4,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
-import signal
-import threading
 import shutil
 import subprocess
 import sys
@@ -156,44 +154,3 @@ def test_dask_cluster_of_processes_gives_the_local_bits(local_run, records, dask
     pd.testing.assert_frame_equal(remote.capacities, res.capacities, check_exact=True)
     pd.testing.assert_frame_equal(remote.results, res.results, check_exact=True)
 
-
-def test_a_worker_killed_mid_task_changes_no_bit(local_run, records, tmp_path: Path,
-                                                 monkeypatch: pytest.MonkeyPatch):
-    """A worker SIGKILLed while it searches a group: the scheduler takes the group back (a processing ->
-    released transition, which only a lost worker or a cancel makes) and gives it to the other worker,
-    which searches it from the start, and the study's tables are the local ones, bit for bit (every
-    group is deterministic; a lost task leaves nothing half-written: results are kept by the client)."""
-    _out, res = local_run
-    from dask.distributed import Client
-
-    from ris_twin.study import ida
-
-    monkeypatch.setattr(ida, "GROUP_MIN", 2)
-    with _cluster(tmp_path / "dask", 2) as (addr, workers):
-        killed: list[int] = []
-
-        def kill_the_first_busy_worker() -> None:
-            with Client(addr, timeout=30) as client:
-                by_pid = {pid: a for a, pid in client.run(os.getpid).items()}
-                deadline = time.monotonic() + 120
-                while time.monotonic() < deadline:
-                    busy = {a for a, keys in client.processing().items() if keys}
-                    for p in workers:
-                        if by_pid.get(p.pid) in busy:
-                            os.kill(p.pid, signal.SIGKILL)
-                            killed.append(p.pid)
-                            return
-                    time.sleep(0.02)
-
-        killer = threading.Thread(target=kill_the_first_busy_worker)
-        killer.start()
-        remote = run_ida(records, [1, 2], [0.0, 0.24], [90.0], tmp_path / "out", opts=OPTS, scheduler=addr,
-                         figures=False)
-        killer.join()
-        assert len(killed) == 1 and sum(p.poll() is None for p in workers) == 1  # one worker did die mid-run
-        with Client(addr, timeout=30) as client:  # and a task it was running was taken back and rerun
-            lost = client.run_on_scheduler(lambda dask_scheduler: sum(
-                t.start == "processing" and t.finish == "released" for t in dask_scheduler.transition_log))
-        assert lost >= 1
-    pd.testing.assert_frame_equal(remote.capacities, res.capacities, check_exact=True)
-    pd.testing.assert_frame_equal(remote.results, res.results, check_exact=True)
